@@ -1,0 +1,28 @@
+# core/: the algorithms. No gRPC here. One library per capability; folders
+# depend one way: common <- geometry <- mesh <- render <- sim.
+# PCL, Embree and Bullet appear only in .cpp files (PRIVATE links).
+
+add_library(vantage_common common/status.cpp)
+target_include_directories(vantage_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vantage_common PUBLIC Threads::Threads)
+
+add_library(vantage_geometry geometry/pose.cpp geometry/camera.cpp geometry/view_sphere.cpp)
+target_link_libraries(vantage_geometry PUBLIC vantage_common Eigen3::Eigen)
+
+add_library(vantage_mesh mesh/mesh.cpp mesh/primitives.cpp mesh/object_database.cpp mesh/builtin_objects.cpp
+                         mesh/mesh_io.cpp)
+target_link_libraries(vantage_mesh PUBLIC vantage_geometry PRIVATE assimp::assimp)
+
+add_library(vantage_render render/depth_image.cpp render/renderer.cpp render/noise.cpp render/image_io.cpp)
+target_link_libraries(vantage_render PUBLIC vantage_mesh PRIVATE embree PNG::PNG)
+
+add_library(vantage_sim sim/scene.cpp sim/physics_world.cpp sim/scene_generator.cpp sim/scene_renderer.cpp)
+target_include_directories(vantage_sim PRIVATE ${BULLET_INCLUDE_DIRS})
+target_link_libraries(vantage_sim PUBLIC vantage_render PRIVATE ${BULLET_LIBRARIES} nlohmann_json::nlohmann_json)
+
+if(VANTAGE_BUILD_TESTS)
+  add_subdirectory(geometry/test)
+  add_subdirectory(mesh/test)
+  add_subdirectory(render/test)
+  add_subdirectory(sim/test)
+endif()
