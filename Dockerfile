@@ -1,0 +1,30 @@
+# Vantage image: a build stage that builds and tests the project, and a small
+# runtime stage with the binaries and only the libraries they link.
+#
+#   docker build -t vantage .                      (Docker Hub base image)
+#   podman build --network host --build-arg BASE_IMAGE=localhost/debian:bookworm -t vantage .
+#   docker run --rm vantage objects list
+#
+# With podman, `-v HOSTDIR:/ccache` on the build keeps rebuilds fast.
+ARG BASE_IMAGE=debian:bookworm
+
+FROM ${BASE_IMAGE} AS build
+ENV DEBIAN_FRONTEND=noninteractive CCACHE_DIR=/ccache
+COPY scripts/install-deps.sh /src/scripts/install-deps.sh
+RUN /src/scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
+COPY . /src
+WORKDIR /src
+RUN rm -rf build && scripts/build.sh -DCMAKE_INSTALL_PREFIX=/opt/vantage \
+ && cmake --install build \
+ && ldd /opt/vantage/bin/* | awk '/=> \//{print $3}' | sort -u | xargs -r dpkg -S 2>/dev/null \
+    | cut -d: -f1 | sort -u > /opt/vantage/runtime-packages.txt \
+ && cat /opt/vantage/runtime-packages.txt
+
+FROM ${BASE_IMAGE} AS runtime
+ENV DEBIAN_FRONTEND=noninteractive
+COPY --from=build /opt/vantage /opt/vantage
+RUN apt-get update -q && apt-get install -y -q --no-install-recommends $(cat /opt/vantage/runtime-packages.txt) \
+ && rm -rf /var/lib/apt/lists/*
+ENV PATH=/opt/vantage/bin:$PATH
+ENTRYPOINT ["vantage"]
+CMD ["--help"]

@@ -1,0 +1,6 @@
+add_library(vantage_bench_util INTERFACE)
+target_include_directories(vantage_bench_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vantage_bench_util INTERFACE nlohmann_json::nlohmann_json)
+
+add_executable(bench_render render/bench_render.cpp)
+target_link_libraries(bench_render PRIVATE vantage_sim vantage_bench_util embree)

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Container test: builds the Dockerfile with docker or podman, runs the test
+# suite inside the build stage, and checks that the runtime image works.
+#
+# With podman on a machine without a registry (../shared/notes/containers.md):
+# sets runc and lower ulimits, and builds a local Debian base image once with
+# debootstrap from the mirror apt already uses.
+#
+# Environment: VANTAGE_CCACHE_DIR (default ~/.cache/vantage-container-ccache),
+#              CONTAINER_ENGINE (docker or podman; default: whichever works).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+log() { echo "container-test: $*"; }
+
+engine="${CONTAINER_ENGINE:-}"
+if [ -z "$engine" ]; then
+  if command -v docker >/dev/null && docker info >/dev/null 2>&1; then engine=docker; else engine=podman; fi
+fi
+base_arg=()
+if [ "$engine" = podman ]; then
+  command -v podman >/dev/null || scripts/install-deps.sh --container
+  scripts/install-deps.sh --container >/dev/null
+  conf=/etc/containers/containers.conf
+  if ! grep -q 'runtime *= *"runc"' "$conf" 2>/dev/null; then
+    log "configuring podman ($conf): runc, default ulimits"
+    mkdir -p /etc/containers
+    printf '[containers]\ndefault_ulimits = ["nofile=10000:10000", "nproc=4096:4096"]\n[engine]\nruntime = "runc"\n' > "$conf"
+  fi
+  base=localhost/debian:bookworm
+  if ! podman image exists "$base"; then
+    mirror=$(awk '/^URIs:/{print $2; exit}' /etc/apt/sources.list.d/debian.sources 2>/dev/null || true)
+    [ -n "$mirror" ] || mirror=$(awk '/^deb /{print $2; exit}' /etc/apt/sources.list 2>/dev/null || true)
+    [ -n "$mirror" ] || { log "cannot find the Debian mirror apt uses"; exit 1; }
+    log "building the base image $base with debootstrap (about a minute)"
+    rootfs=$(mktemp -d)
+    debootstrap --variant=minbase bookworm "$rootfs" "$mirror" >/tmp/vantage-debootstrap.log 2>&1 \
+      || { log "debootstrap failed, see /tmp/vantage-debootstrap.log"; exit 1; }
+    tar -C "$rootfs" -c . | podman import - "$base" >/dev/null
+    rm -rf "$rootfs"
+  fi
+  base_arg=(--build-arg "BASE_IMAGE=$base")
+fi
+
+ccache_dir="${VANTAGE_CCACHE_DIR:-$HOME/.cache/vantage-container-ccache}"
+mkdir -p "$ccache_dir"
+build_opts=(--network host "${base_arg[@]}")
+[ "$engine" = podman ] && build_opts+=(-v "$ccache_dir:/ccache")
+
+start=$(date +%s)
+log "building the build stage with $engine"
+$engine build "${build_opts[@]}" --target build -t vantage-build:test . >/tmp/vantage-container-build.log 2>&1 \
+  || { tail -50 /tmp/vantage-container-build.log; log "image build failed"; exit 1; }
+log "build stage ready in $(( $(date +%s) - start )) s; running the tests inside it"
+$engine run --rm --network host vantage-build:test ctest --test-dir /src/build --output-on-failure -j 2
+
+log "building the runtime image"
+$engine build "${build_opts[@]}" --target runtime -t vantage:test . >>/tmp/vantage-container-build.log 2>&1 \
+  || { tail -50 /tmp/vantage-container-build.log; log "runtime image build failed"; exit 1; }
+pass=0; fail=0
+if $engine run --rm --network host vantage:test objects list | grep -q '^22 models'; then
+  pass=$((pass + 1)); log "ok   runtime image lists the built-in models"
+else fail=$((fail + 1)); log "FAIL runtime image: objects list"; fi
+out=$(mktemp -d)
+if $engine run --rm --network host -v "$out:/out" vantage:test demo --out /out/demo --views 1 >/dev/null \
+   && [ -s "$out/demo/overview.png" ]; then
+  pass=$((pass + 1)); log "ok   runtime image runs the demo and writes pictures"
+else fail=$((fail + 1)); log "FAIL runtime image: demo"; fi
+rm -rf "$out"
+log "runtime image size: $($engine image inspect vantage:test --format '{{.Size}}' | awk '{printf "%.0f MB", $1/1e6}')"
+echo "container: $pass passed, $fail failed"
+log "done in $(( $(date +%s) - start )) s"
+[ "$fail" -eq 0 ]
