@@ -1,15 +1,21 @@
 // vantage objects list | export
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
 #include "client/commands.h"
 #include "core/mesh/mesh_io.h"
+#include "core/render/image_io.h"
+#include "core/render/renderer.h"
 
 namespace vantage::cli {
 
+void AddGalleryCommand(CLI::App* objects);
+
 void AddObjectsCommands(CLI::App& app) {
-  auto* objects = app.add_subcommand("objects", "The object database: list models, export meshes");
+  auto* objects = app.add_subcommand("objects", "The object database: list models, export meshes, gallery");
   objects->require_subcommand(1);
+  AddGalleryCommand(objects);
 
   struct ListArgs {
     std::string models_dir;
@@ -47,6 +53,45 @@ void AddObjectsCommands(CLI::App& app) {
     const ObjectModel* m = OrFail(db.Get(ex->name));
     OrFail(SaveMesh(m->mesh, ex->out));
     std::printf("wrote %s (%zu triangles, metres, object frame)\n", ex->out.c_str(), m->mesh.triangles.size());
+  });
+}
+
+void AddGalleryCommand(CLI::App* objects) {
+  struct GalleryArgs {
+    std::string out, models_dir;
+    double scale = 1.0;
+    int columns = 6, size_px = 240;
+  };
+  auto ga = std::make_shared<GalleryArgs>();
+  auto* g = objects->add_subcommand("gallery", "Render every model to one PNG contact sheet");
+  g->add_option("--out", ga->out, "Output PNG")->required();
+  g->add_option("--columns", ga->columns, "Models per row")->capture_default_str();
+  g->add_option("--size", ga->size_px, "Width of one picture, pixels")->capture_default_str();
+  g->add_option("--models", ga->models_dir, "Directory of mesh files (default: the built-in database)");
+  g->add_option("--scale", ga->scale, "Scale of the mesh files (0.001 for millimetres)");
+  g->callback([ga] {
+    if (ga->columns < 1 || ga->size_px < 16) Fail(InvalidArgument("--columns must be >= 1 and --size >= 16"));
+    ObjectDatabase storage;
+    const ObjectDatabase& db = SelectDatabase(ga->models_dir, ga->scale, storage);
+    Renderer renderer;
+    const PinholeCamera cam = PinholeCamera().Scaled(ga->size_px, ga->size_px * 3 / 4);
+    std::vector<RgbImage> tiles;
+    for (int i = 0; i < db.size(); ++i) {
+      const ObjectModel& m = db.models()[i];
+      const int mesh = OrFail(renderer.AddMesh(m.mesh));
+      auto scene = renderer.CreateScene();
+      OrFail(scene->AddInstance(mesh, Pose3::Identity(), static_cast<std::uint16_t>(2 + i)).status());
+      scene->Commit();
+      // A three-quarter view from the front left, far enough to fit the model.
+      const Vec3 centre = m.mesh.Bounds().center_m();
+      const double radius = 0.5 * m.mesh.Bounds().size_m().norm();
+      const double distance = 1.15 * radius / std::tan(std::atan(0.5 * cam.height_px / cam.fy_px));
+      const Vec3 eye = centre + distance * Vec3(-0.55, -0.7, 0.45).normalized();
+      RenderOutput out = OrFail(scene->Render(cam, LookAt(eye, centre)));
+      tiles.push_back(LabelPreview(out.labels, out.cos_incidence));
+    }
+    OrFail(WriteRgbPng(TileImages(tiles, ga->columns), ga->out));
+    std::printf("wrote %s (%d models, in the order of `vantage objects list`)\n", ga->out.c_str(), db.size());
   });
 }
 

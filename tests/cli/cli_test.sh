@@ -59,6 +59,7 @@ check_fails_with "missing mesh directory" "does not exist" "$V" objects list --m
 printf 'ply\nformat ascii 1.0\nelement vertex 3\ngarbage\n' > "$OUT/models/broken.ply"
 check_fails_with "corrupt mesh file" "broken.ply" "$V" objects list --models "$OUT/models"
 
+check "objects gallery" bash -c "'$V' objects gallery --out '$OUT/gallery.png' --size 64 && test -s '$OUT/gallery.png'"
 check "demo" "$V" demo --out "$OUT/demo" --views 2 --seed 5
 check "demo overview" is_png_rgb "$OUT/demo/overview.png"
 

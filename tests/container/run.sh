@@ -35,7 +35,7 @@ if [ "$engine" = podman ]; then
     rootfs=$(mktemp -d)
     debootstrap --variant=minbase bookworm "$rootfs" "$mirror" >/tmp/vantage-debootstrap.log 2>&1 \
       || { log "debootstrap failed, see /tmp/vantage-debootstrap.log"; exit 1; }
-    tar -C "$rootfs" -c . | podman import - "$base" >/dev/null
+    tar -C "$rootfs" -c . | podman import - "$base" >/dev/null 2>&1
     rm -rf "$rootfs"
   fi
   base_arg=(--build-arg "BASE_IMAGE=$base")
