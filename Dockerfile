@@ -16,8 +16,7 @@ COPY . /src
 WORKDIR /src
 RUN rm -rf build && scripts/build.sh -DCMAKE_INSTALL_PREFIX=/opt/vantage \
  && cmake --install build \
- && ldd /opt/vantage/bin/* | awk '/=> \//{print $3}' | sort -u | xargs -r dpkg -S 2>/dev/null \
-    | cut -d: -f1 | sort -u > /opt/vantage/runtime-packages.txt \
+ && scripts/runtime-packages.sh /opt/vantage/bin/* > /opt/vantage/runtime-packages.txt \
  && cat /opt/vantage/runtime-packages.txt
 
 FROM ${BASE_IMAGE} AS runtime

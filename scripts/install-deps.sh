@@ -11,6 +11,7 @@ BUILD_PKGS=(
   libeigen3-dev libembree-dev libbullet-dev libassimp-dev libpng-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   protobuf-compiler libprotobuf-dev libgrpc++-dev protobuf-compiler-grpc grpc-proto
+  libpcl-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 CONTAINER_PKGS=(podman runc uidmap slirp4netns fuse-overlayfs debootstrap)

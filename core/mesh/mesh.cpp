@@ -138,3 +138,42 @@ double TriangleMesh::Diameter() const {
 }
 
 }  // namespace vantage
+
+#include <algorithm>
+#include <random>
+
+#include "core/common/random.h"
+
+namespace vantage {
+
+SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, std::uint64_t seed) {
+  SurfaceSamples out;
+  if (mesh.triangles.empty() || count <= 0) return out;
+  std::vector<double> cumulative;
+  cumulative.reserve(mesh.triangles.size());
+  double total = 0;
+  for (const auto& f : mesh.triangles) {
+    const Eigen::Vector3f a = mesh.vertices_m[f[0]], b = mesh.vertices_m[f[1]], c = mesh.vertices_m[f[2]];
+    total += 0.5 * (b - a).cross(c - a).norm();
+    cumulative.push_back(total);
+  }
+  RandomEngine rng = MakeEngine(seed, 0x73757266ULL);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  out.points_m.reserve(count);
+  out.normals.reserve(count);
+  for (int i = 0; i < count; ++i) {
+    const double r = u(rng) * total;
+    const size_t t = std::min<size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin(),
+                                      mesh.triangles.size() - 1);
+    const auto& f = mesh.triangles[t];
+    const Eigen::Vector3f a = mesh.vertices_m[f[0]], b = mesh.vertices_m[f[1]], c = mesh.vertices_m[f[2]];
+    double s = u(rng), w = u(rng);
+    if (s + w > 1) s = 1 - s, w = 1 - w;
+    out.points_m.push_back(a + static_cast<float>(s) * (b - a) + static_cast<float>(w) * (c - a));
+    const Eigen::Vector3f n = (b - a).cross(c - a);
+    out.normals.push_back(n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f::UnitZ());
+  }
+  return out;
+}
+
+}  // namespace vantage

@@ -55,3 +55,15 @@ struct TriangleMesh {
 };
 
 }  // namespace vantage
+
+namespace vantage {
+
+// Points on the surface of a mesh, uniform by area, with the outward normal
+// of the triangle each came from. Deterministic for a seed.
+struct SurfaceSamples {
+  std::vector<Eigen::Vector3f> points_m;
+  std::vector<Eigen::Vector3f> normals;
+};
+SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, std::uint64_t seed = 0);
+
+}  // namespace vantage
