@@ -30,6 +30,11 @@ find_package(PNG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
+# PCL's features component drags in VTK, whose Debian config needs MPI: no VTK
+# is linked, so disable the lookup (../shared/notes/dependencies.md).
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features filters segmentation sample_consensus
+             recognition)
 
 if(VANTAGE_BUILD_TESTS)
   enable_testing()

@@ -20,9 +20,18 @@ add_library(vantage_sim sim/scene.cpp sim/physics_world.cpp sim/scene_generator.
 target_include_directories(vantage_sim PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(vantage_sim PUBLIC vantage_render PRIVATE ${BULLET_LIBRARIES} nlohmann_json::nlohmann_json)
 
+# PCL only inside these .cpp files; no AVX flags anywhere (PCL is built for generic x86-64).
+add_library(vantage_recognition recognition/features.cpp recognition/segmentation.cpp recognition/grouping.cpp
+            recognition/point_index.cpp recognition/icp.cpp recognition/vp_tree.cpp recognition/templates.cpp
+            recognition/recognition_database.cpp recognition/verification.cpp recognition/recognizer.cpp)
+target_include_directories(vantage_recognition SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(vantage_recognition PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(vantage_recognition PUBLIC vantage_render PRIVATE ${PCL_LIBRARIES})
+
 if(VANTAGE_BUILD_TESTS)
   add_subdirectory(geometry/test)
   add_subdirectory(mesh/test)
   add_subdirectory(render/test)
   add_subdirectory(sim/test)
+  add_subdirectory(recognition/test)
 endif()

@@ -1,0 +1,43 @@
+#pragma once
+// Local surface features of a point cloud (dissertation sec. 4.3.1):
+// keypoints by uniform sampling, normals, and SHOT (Tombari et al. 2010) or
+// FPFH (Rusu et al. 2009) descriptors computed by PCL on the keypoints with
+// the whole cloud as support. PCL stays inside features.cpp.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/common/status.h"
+
+namespace vantage {
+
+enum class DescriptorKind { kShot, kFpfh };
+const char* DescriptorKindName(DescriptorKind kind);
+Result<DescriptorKind> ParseDescriptorKind(const std::string& name);
+int DescriptorDimension(DescriptorKind kind);  // 352 (SHOT) or 33 (FPFH)
+
+struct FeatureOptions {
+  DescriptorKind kind = DescriptorKind::kShot;
+  double keypoint_spacing_m = 0.015;   // uniform-sampling voxel size for keypoints
+  double normal_radius_m = 0.015;      // support radius of the normals
+  double descriptor_radius_m = 0.04;   // support radius of SHOT / FPFH
+  int max_keypoints = 400;             // keep at most this many (seeded subset), 0 = all
+  std::uint64_t seed = 0;              // for the keypoint subset
+  int num_threads = 1;                 // OpenMP threads inside PCL
+  Status Validate() const;
+};
+
+struct Features {
+  std::vector<Eigen::Vector3f> keypoints;  // same frame as the input cloud, metres
+  Eigen::MatrixXf descriptors;             // one row per keypoint, DescriptorDimension(kind) columns
+  int size() const { return static_cast<int>(keypoints.size()); }
+};
+
+// Features of `points` (NaN points are ignored). Keypoints whose descriptor
+// is not finite (too few neighbours, no normal) are dropped.
+// INVALID_ARGUMENT for bad options; an empty or tiny cloud gives no features.
+Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, const FeatureOptions& options);
+
+}  // namespace vantage

@@ -1,0 +1,206 @@
+#include "core/recognition/recognition_database.h"
+
+#include <atomic>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "core/common/binary_io.h"
+#include "core/common/random.h"
+#include "core/recognition/segmentation.h"
+
+namespace vantage {
+
+namespace {
+constexpr char kMagic[] = "VANTAGE-RECOGNITION-DB";
+}
+
+Status RecognitionDatabaseOptions::Validate() const {
+  VANTAGE_RETURN_IF_ERROR(templates.Validate());
+  VANTAGE_RETURN_IF_ERROR(features.Validate());
+  VANTAGE_RETURN_IF_ERROR(tree.Validate());
+  if (!(cloud_voxel_m >= 0)) return InvalidArgument("recognition_db.cloud_voxel_m must be >= 0");
+  if (model_samples < 100) return InvalidArgument("recognition_db.model_samples must be >= 100");
+  if (num_threads < 1) return InvalidArgument("recognition_db.num_threads must be >= 1");
+  return Status::Ok();
+}
+
+int RecognitionDatabase::ModelIndex(const std::string& name) const {
+  for (size_t i = 0; i < models_.size(); ++i)
+    if (models_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+Result<RecognitionDatabase> RecognitionDatabase::Build(const ObjectDatabase& objects,
+                                                       const RecognitionDatabaseOptions& options,
+                                                       const ProgressFn& progress) {
+  VANTAGE_RETURN_IF_ERROR(options.Validate());
+  if (objects.size() == 0) return InvalidArgument("recognition_db: the object database is empty");
+  RecognitionDatabase db;
+  db.options_ = options;
+  for (const auto& m : objects.models()) {
+    ModelRecord r;
+    r.name = m.name;
+    r.size_m = m.mesh.Bounds().size_m();
+    r.diameter_m = m.mesh.Diameter();
+    r.symmetric_about_z = m.symmetric_about_z;
+    r.samples_O = SampleSurface(m.mesh, options.model_samples, DeriveSeed(options.features.seed, db.models_.size()));
+    db.models_.push_back(std::move(r));
+  }
+
+  // Progress: rendering is the first third, features the rest.
+  const int n_views = objects.size() * options.templates.num_viewpoints;
+  auto report = [&](int done) {
+    if (progress) progress(done, 3 * n_views);
+  };
+  VANTAGE_ASSIGN_OR_RETURN(std::vector<TemplateView> views,
+                           RenderTemplates(objects, options.templates, [&](int d, int) { report(d); }));
+
+  db.templates_.resize(views.size());
+  std::atomic<int> next{0}, done{0};
+  std::mutex mutex;
+  Status first_error;
+  auto worker = [&] {
+    FeatureOptions fo = options.features;
+    fo.num_threads = 1;
+    for (int i; (i = next.fetch_add(1)) < static_cast<int>(views.size());) {
+      const TemplateView& v = views[i];
+      TemplateRecord& t = db.templates_[i];
+      t.model_index = v.model_index;
+      t.view_index = v.view_index;
+      t.X_OT = v.X_OT;
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      for (const auto& p : v.points_T) sum += p;
+      t.centroid_T = v.points_T.empty() ? sum : Eigen::Vector3f(sum / static_cast<float>(v.points_T.size()));
+      fo.seed = DeriveSeed(options.features.seed, i);
+      auto f = ComputeFeatures(VoxelDownsample(v.points_T, options.cloud_voxel_m), fo);
+      if (!f.ok()) {
+        std::lock_guard lock(mutex);
+        first_error = f.status();
+        return;
+      }
+      t.features = std::move(f).value();
+      const int d = ++done;
+      std::lock_guard lock(mutex);
+      report(n_views + 2 * d);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < options.num_threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (!first_error.ok()) return first_error;
+
+  std::vector<TemplateDescriptors> train;
+  train.reserve(db.templates_.size());
+  for (const auto& t : db.templates_) train.push_back({t.model_index, t.view_index, t.features.descriptors});
+  VANTAGE_ASSIGN_OR_RETURN(db.tree_, VpTree::Train(train, objects.size(), options.tree));
+  return db;
+}
+
+Status RecognitionDatabase::Save(const std::string& path) const {
+  std::ofstream f(path, std::ios::binary);
+  if (!f) return NotFound("cannot open '" + path + "' for writing");
+  BinaryWriter w(f);
+  w.String(kMagic);
+  w.Pod<std::int32_t>(kFormatVersion);
+  // Options that shape the data (for a reader to check compatibility).
+  const auto& o = options_;
+  w.Pod<std::int32_t>(o.templates.num_viewpoints);
+  w.Pod(o.templates.radius_m);
+  w.Pod(o.templates.camera);
+  w.Pod<std::int32_t>(static_cast<int>(o.features.kind));
+  w.Pod(o.features.keypoint_spacing_m);
+  w.Pod(o.features.normal_radius_m);
+  w.Pod(o.features.descriptor_radius_m);
+  w.Pod<std::int32_t>(o.features.max_keypoints);
+  w.Pod(o.features.seed);
+  w.Pod(o.tree);
+  w.Pod(o.cloud_voxel_m);
+  w.Pod<std::int32_t>(o.model_samples);
+  w.Pod<std::uint64_t>(models_.size());
+  for (const auto& m : models_) {
+    w.String(m.name);
+    w.Pod(m.size_m);
+    w.Pod(m.diameter_m);
+    w.Pod<std::uint8_t>(m.symmetric_about_z);
+    w.Vector(m.samples_O.points_m);
+    w.Vector(m.samples_O.normals);
+  }
+  w.Pod<std::uint64_t>(templates_.size());
+  for (const auto& t : templates_) {
+    w.Pod<std::int32_t>(t.model_index);
+    w.Pod<std::int32_t>(t.view_index);
+    w.Pod(t.X_OT.matrix());
+    w.Pod(t.centroid_T);
+    w.Vector(t.features.keypoints);
+    w.Pod<std::int64_t>(t.features.descriptors.cols());
+    w.Array(t.features.descriptors.data(), static_cast<std::uint64_t>(t.features.descriptors.size()));
+  }
+  VANTAGE_RETURN_IF_ERROR(tree_.Save(f));
+  return w.ok() && f.good() ? Status::Ok() : Internal("error while writing '" + path + "'");
+}
+
+Result<RecognitionDatabase> RecognitionDatabase::Load(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return NotFound("recognition database '" + path + "' does not exist or cannot be read");
+  BinaryReader r(f);
+  const std::string what = "recognition database '" + path + "'";
+  if (r.String() != kMagic) return DataLoss(what + " is not a Vantage recognition database");
+  const int version = r.Pod<std::int32_t>();
+  if (version != kFormatVersion)
+    return DataLoss(what + " has format version " + std::to_string(version) + "; this build reads version " +
+                    std::to_string(kFormatVersion) + " (rebuild it with `vantage train`)");
+  RecognitionDatabase db;
+  auto& o = db.options_;
+  o.templates.num_viewpoints = r.Pod<std::int32_t>();
+  o.templates.radius_m = r.Pod<double>();
+  o.templates.camera = r.Pod<PinholeCamera>();
+  o.features.kind = static_cast<DescriptorKind>(r.Pod<std::int32_t>());
+  o.features.keypoint_spacing_m = r.Pod<double>();
+  o.features.normal_radius_m = r.Pod<double>();
+  o.features.descriptor_radius_m = r.Pod<double>();
+  o.features.max_keypoints = r.Pod<std::int32_t>();
+  o.features.seed = r.Pod<std::uint64_t>();
+  o.tree = r.Pod<VpTreeOptions>();
+  o.cloud_voxel_m = r.Pod<double>();
+  o.model_samples = r.Pod<std::int32_t>();
+  const auto n_models = r.Pod<std::uint64_t>();
+  if (!r.ok() || n_models > 100000) return DataLoss(what + " is truncated or corrupt (header)");
+  for (std::uint64_t i = 0; i < n_models && r.ok(); ++i) {
+    ModelRecord m;
+    m.name = r.String();
+    m.size_m = r.Pod<Eigen::Vector3d>();
+    m.diameter_m = r.Pod<double>();
+    m.symmetric_about_z = r.Pod<std::uint8_t>() != 0;
+    m.samples_O.points_m = r.Vector<Eigen::Vector3f>();
+    m.samples_O.normals = r.Vector<Eigen::Vector3f>();
+    db.models_.push_back(std::move(m));
+  }
+  const auto n_templates = r.Pod<std::uint64_t>();
+  if (!r.ok() || n_templates > 10000000) return DataLoss(what + " is truncated or corrupt (models)");
+  db.templates_.reserve(n_templates);
+  for (std::uint64_t i = 0; i < n_templates && r.ok(); ++i) {
+    TemplateRecord t;
+    t.model_index = r.Pod<std::int32_t>();
+    t.view_index = r.Pod<std::int32_t>();
+    t.X_OT.matrix() = r.Pod<Eigen::Matrix4d>();
+    t.centroid_T = r.Pod<Eigen::Vector3f>();
+    t.features.keypoints = r.Vector<Eigen::Vector3f>();
+    const auto cols = r.Pod<std::int64_t>();
+    const auto values = r.Vector<float>();
+    if (cols <= 0 || values.size() != t.features.keypoints.size() * static_cast<size_t>(cols)) {
+      r.Fail();
+      break;
+    }
+    t.features.descriptors = Eigen::Map<const Eigen::MatrixXf>(values.data(), static_cast<Eigen::Index>(t.features.keypoints.size()), cols);
+    if (t.model_index < 0 || t.model_index >= static_cast<int>(n_models)) r.Fail();
+    db.templates_.push_back(std::move(t));
+  }
+  if (!r.ok()) return DataLoss(what + " is truncated or corrupt (templates)");
+  VANTAGE_ASSIGN_OR_RETURN(db.tree_, VpTree::Load(f));
+  return db;
+}
+
+}  // namespace vantage

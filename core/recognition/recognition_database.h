@@ -1,0 +1,69 @@
+#pragma once
+// A trained recognition database: the templates of every model (their camera
+// poses, keypoints and descriptors), the VP-Tree over the descriptors, and
+// surface samples of every model for pose refinement and verification.
+// Saved to and loaded from one versioned binary file.
+
+#include <string>
+#include <vector>
+
+#include "core/common/status.h"
+#include "core/mesh/object_database.h"
+#include "core/recognition/features.h"
+#include "core/recognition/templates.h"
+#include "core/recognition/vp_tree.h"
+
+namespace vantage {
+
+struct RecognitionDatabaseOptions {
+  TemplateOptions templates;
+  FeatureOptions features;
+  VpTreeOptions tree;
+  double cloud_voxel_m = 0.003;  // template and query clouds are voxel-downsampled to this first,
+                                 // so that point density does not depend on distance
+  int model_samples = 12000;  // surface points per model (ICP)
+  int num_threads = 2;       // feature extraction workers
+  Status Validate() const;
+};
+
+struct TemplateRecord {
+  int model_index = 0;
+  int view_index = 0;
+  Pose3 X_OT;                     // template camera in the object frame
+  Eigen::Vector3f centroid_T;     // centroid of the visible points, in T
+  Features features;              // keypoints in T
+};
+
+struct ModelRecord {
+  std::string name;
+  Eigen::Vector3d size_m;
+  double diameter_m = 0;          // largest extent, for ADD thresholds
+  bool symmetric_about_z = false;
+  SurfaceSamples samples_O;       // surface points and normals in O
+};
+
+class RecognitionDatabase {
+ public:
+  static constexpr int kFormatVersion = 1;
+
+  // Renders the templates, computes their features and trains the VP-Tree.
+  static Result<RecognitionDatabase> Build(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options,
+                                           const ProgressFn& progress = {});
+  Status Save(const std::string& path) const;
+  // NOT_FOUND for a missing file; DATA_LOSS for a corrupt file or another format version.
+  static Result<RecognitionDatabase> Load(const std::string& path);
+
+  const RecognitionDatabaseOptions& options() const { return options_; }
+  const std::vector<ModelRecord>& models() const { return models_; }
+  const std::vector<TemplateRecord>& templates() const { return templates_; }
+  const VpTree& tree() const { return tree_; }
+  int ModelIndex(const std::string& name) const;  // -1 if unknown
+
+ private:
+  RecognitionDatabaseOptions options_;
+  std::vector<ModelRecord> models_;
+  std::vector<TemplateRecord> templates_;
+  VpTree tree_;
+};
+
+}  // namespace vantage

@@ -1,0 +1,95 @@
+#pragma once
+// The static recognition pipeline (dissertation ch. 4, Fig. 4.1):
+//   depth image → cloud in C → table plane removed, Euclidean clusters →
+//   per cluster: uniform keypoints, descriptors, VP-Tree ranking of the
+//   templates (class + coarse pose) → for the best templates: descriptor
+//   correspondences, geometric-consistency grouping (pose), robust ICP
+//   (refined pose) → global hypothesis verification over the whole scene →
+//   detections (model, X_CO, score).
+// Each stage can be switched off, so its gain can be measured.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/common/status.h"
+#include "core/mesh/object_database.h"
+#include "core/recognition/grouping.h"
+#include "core/recognition/icp.h"
+#include "core/recognition/recognition_database.h"
+#include "core/recognition/segmentation.h"
+#include "core/recognition/verification.h"
+#include "core/render/depth_image.h"
+
+namespace vantage {
+
+struct RecognizerOptions {
+  SegmentationOptions segmentation;
+  int top_templates = 5;                 // templates per cluster turned into hypotheses
+  int icp_max_points = 800;              // cluster points used by ICP (an even subset)
+  float max_descriptor_distance_sq = 0.25f;  // SHOT descriptors are unit length
+  bool use_grouping = true;
+  bool use_icp = true;
+  bool use_verification = true;
+  GroupingOptions grouping;
+  IcpOptions icp;
+  VerificationOptions verification;
+  Status Validate() const;
+};
+
+struct ClusterRanking {
+  Eigen::Vector3f centroid_C = Eigen::Vector3f::Zero();
+  int num_points = 0;
+  int num_features = 0;
+  std::vector<VpTemplateMatch> ranking;  // best first
+};
+
+struct Detection {
+  int model_index = 0;
+  std::string model;
+  Pose3 X_CO;                 // object in the camera frame
+  double score = 0;           // verification score (support − w·occlusion), or −VP-Tree score without verification
+  double support_fraction = 0;
+  double vp_tree_score = 0;   // of the template it came from (lower is better)
+  int cluster = 0;
+  int template_index = 0;
+  double icp_rmse_m = 0;
+};
+
+struct StageTimes {
+  double segmentation_ms = 0, features_ms = 0, vp_tree_ms = 0, grouping_ms = 0, icp_ms = 0, verification_ms = 0,
+         total_ms = 0;
+};
+
+struct RecognitionResult {
+  bool table_found = false;
+  std::vector<ClusterRanking> clusters;
+  std::vector<Detection> detections;
+  StageTimes times;
+};
+
+class Recognizer {
+ public:
+  // `objects` must hold the meshes of the database's models (by name); they
+  // are rendered for verification.
+  static Result<std::unique_ptr<Recognizer>> Create(std::shared_ptr<const RecognitionDatabase> db,
+                                                    const ObjectDatabase& objects, const RecognizerOptions& options = {});
+
+  // Thread-safe. INVALID_ARGUMENT when the image does not match the camera.
+  Result<RecognitionResult> Recognize(const DepthImage& depth, const PinholeCamera& camera) const;
+  // The VP-Tree ranking of one object's points (in a sensor frame); top_k best templates.
+  Result<ClusterRanking> Classify(const std::vector<Eigen::Vector3f>& points, int top_k) const;
+
+  const RecognitionDatabase& database() const { return *db_; }
+  const RecognizerOptions& options() const { return options_; }
+
+ private:
+  Recognizer() = default;
+  std::shared_ptr<const RecognitionDatabase> db_;
+  RecognizerOptions options_;
+  std::unique_ptr<Renderer> renderer_;
+  std::vector<int> mesh_ids_;              // per database model
+  std::vector<PointIndex> model_indices_;  // surface samples per model, for ICP
+};
+
+}  // namespace vantage

@@ -1,0 +1,116 @@
+#include "core/recognition/segmentation.h"
+
+#include <pcl/ModelCoefficients.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace vantage {
+
+Status SegmentationOptions::Validate() const {
+  if (!(voxel_m >= 0)) return InvalidArgument("segmentation.voxel_m must be >= 0");
+  if (!(plane_distance_m > 0)) return InvalidArgument("segmentation.plane_distance_m must be > 0");
+  if (plane_iterations < 1) return InvalidArgument("segmentation.plane_iterations must be >= 1");
+  if (!(cluster_tolerance_m > 0)) return InvalidArgument("segmentation.cluster_tolerance_m must be > 0");
+  if (min_cluster_points < 1 || max_cluster_points < min_cluster_points)
+    return InvalidArgument("segmentation: need 1 <= min_cluster_points <= max_cluster_points");
+  return Status::Ok();
+}
+
+namespace {
+pcl::PointCloud<pcl::PointXYZ>::Ptr ToPcl(const std::vector<Eigen::Vector3f>& points) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr c(new pcl::PointCloud<pcl::PointXYZ>);
+  c->reserve(points.size());
+  for (const auto& p : points)
+    if (p.allFinite()) c->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  return c;
+}
+}  // namespace
+
+std::vector<Eigen::Vector3f> VoxelDownsample(const std::vector<Eigen::Vector3f>& points, double leaf_m) {
+  auto in = ToPcl(points);
+  std::vector<Eigen::Vector3f> out;
+  if (leaf_m <= 0) {
+    for (const auto& p : *in) out.emplace_back(p.x, p.y, p.z);
+    return out;
+  }
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  grid.setInputCloud(in);
+  const float leaf = static_cast<float>(leaf_m);
+  grid.setLeafSize(leaf, leaf, leaf);
+  pcl::PointCloud<pcl::PointXYZ> filtered;
+  grid.filter(filtered);
+  out.reserve(filtered.size());
+  for (const auto& p : filtered) out.emplace_back(p.x, p.y, p.z);
+  return out;
+}
+
+Result<Segmentation> SegmentTabletop(const std::vector<Eigen::Vector3f>& points, const SegmentationOptions& opt) {
+  VANTAGE_RETURN_IF_ERROR(opt.Validate());
+  Segmentation seg;
+  const std::vector<Eigen::Vector3f> sampled = VoxelDownsample(points, opt.voxel_m);
+  if (sampled.size() < static_cast<size_t>(opt.min_cluster_points)) return seg;
+  auto cloud = ToPcl(sampled);
+
+  // 1. The table: the dominant plane.
+  pcl::SACSegmentation<pcl::PointXYZ> sac;
+  sac.setOptimizeCoefficients(true);
+  sac.setModelType(pcl::SACMODEL_PLANE);
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setDistanceThreshold(opt.plane_distance_m);
+  sac.setMaxIterations(opt.plane_iterations);
+  sac.setInputCloud(cloud);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients coeffs;
+  sac.segment(inliers, coeffs);
+  std::vector<Eigen::Vector3f> above;
+  if (coeffs.values.size() == 4 && inliers.indices.size() >= opt.min_plane_fraction * sampled.size()) {
+    Eigen::Vector4f plane(coeffs.values[0], coeffs.values[1], coeffs.values[2], coeffs.values[3]);
+    plane /= plane.head<3>().norm();
+    if (plane.w() < 0) plane = -plane;  // the sensor (origin) on the positive side: n·0 + d > 0
+    seg.plane_found = true;
+    seg.plane = plane;
+    seg.plane_inliers = static_cast<int>(inliers.indices.size());
+    for (const auto& p : sampled) {
+      const float h = plane.head<3>().dot(p) + plane.w();
+      if (h >= opt.min_height_m && h <= opt.max_height_m) above.push_back(p);
+    }
+  } else {
+    above = sampled;
+  }
+  if (above.size() < static_cast<size_t>(opt.min_cluster_points)) return seg;
+
+  // 2. Objects: Euclidean clusters of what stands on it.
+  auto objects = ToPcl(above);
+  auto tree = pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(objects);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(opt.cluster_tolerance_m);
+  ec.setMinClusterSize(opt.min_cluster_points);
+  ec.setMaxClusterSize(opt.max_cluster_points);
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(objects);
+  std::vector<pcl::PointIndices> clusters;
+  ec.extract(clusters);
+  for (const auto& c : clusters) {
+    Cluster out;
+    for (int i : c.indices) {
+      out.points.push_back(above[i]);
+      out.centroid += above[i];
+    }
+    out.centroid /= static_cast<float>(out.points.size());
+    seg.clusters.push_back(std::move(out));
+  }
+  std::stable_sort(seg.clusters.begin(), seg.clusters.end(),
+                   [](const Cluster& a, const Cluster& b) { return a.points.size() > b.points.size(); });
+  return seg;
+}
+
+}  // namespace vantage

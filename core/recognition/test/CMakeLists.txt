@@ -1,0 +1,2 @@
+vantage_test(recognition_test SOURCES vp_tree_test.cpp pipeline_parts_test.cpp LIBS vantage_recognition)
+vantage_test(recognizer_test SOURCES recognizer_test.cpp LIBS vantage_recognition vantage_sim)

@@ -1,0 +1,215 @@
+// Tests of the pipeline's parts on constructed cases with known answers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/common/random.h"
+#include "core/mesh/object_database.h"
+#include "core/mesh/primitives.h"
+#include "core/recognition/features.h"
+#include "core/recognition/grouping.h"
+#include "core/recognition/icp.h"
+#include "core/recognition/segmentation.h"
+#include "core/recognition/verification.h"
+#include "core/render/renderer.h"
+
+namespace vantage {
+namespace {
+
+std::vector<Eigen::Vector3f> RenderPoints(const Renderer& r, int mesh, const Pose3& X_CO, const PinholeCamera& cam,
+                                          DepthImage* depth_out = nullptr) {
+  auto scene = r.CreateScene();
+  EXPECT_TRUE(scene->AddInstance(mesh, X_CO, 1).ok());
+  scene->Commit();
+  auto out = scene->Render(cam, Pose3::Identity());
+  EXPECT_TRUE(out.ok());
+  if (depth_out) *depth_out = out->depth;
+  std::vector<Eigen::Vector3f> pts;
+  for (const auto& p : DepthToCloud(out->depth, cam).points_C)
+    if (std::isfinite(p.z())) pts.push_back(p);
+  return pts;
+}
+
+TEST(Features, ShotAndFpfhOnARenderedObject) {
+  Renderer r;
+  const int mesh = *r.AddMesh(ObjectDatabase::Builtin().Find("watercan")->mesh);
+  const auto pts = RenderPoints(r, mesh, MakePose(RotationFromYawPitchRoll(0.4, 0, -1.9), Vec3(0, 0, 0.9)), PinholeCamera());
+  ASSERT_GT(pts.size(), 1000u);
+  for (DescriptorKind kind : {DescriptorKind::kShot, DescriptorKind::kFpfh}) {
+    FeatureOptions o;
+    o.kind = kind;
+    auto f = ComputeFeatures(VoxelDownsample(pts, 0.003), o);
+    ASSERT_TRUE(f.ok()) << f.status().ToString();
+    EXPECT_GT(f->size(), 20) << DescriptorKindName(kind);
+    EXPECT_LE(f->size(), o.max_keypoints);
+    EXPECT_EQ(f->descriptors.cols(), DescriptorDimension(kind));
+    EXPECT_EQ(f->descriptors.rows(), f->size());
+    EXPECT_TRUE(f->descriptors.allFinite());
+  }
+}
+
+TEST(Features, EmptyCloudHasNoFeaturesAndBadOptionsAreErrors) {
+  auto f = ComputeFeatures({}, FeatureOptions());
+  ASSERT_TRUE(f.ok());
+  EXPECT_EQ(f->size(), 0);
+  FeatureOptions bad;
+  bad.descriptor_radius_m = 0;
+  EXPECT_EQ(ComputeFeatures({}, bad).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_FALSE(ParseDescriptorKind("sift").ok());
+}
+
+TEST(Segmentation, FindsTheTableAndOneClusterPerObject) {
+  // A table plane z = 0 seen from above-front, and two boxes standing on it.
+  Renderer r;
+  auto scene = r.CreateScene();
+  const int table = *r.AddMesh(mesh::Box({2, 2, 0.02}));
+  const int box = *r.AddMesh(mesh::Box({0.1, 0.1, 0.15}));
+  ASSERT_TRUE(scene->AddInstance(table, MakePose(Mat3::Identity(), Vec3(0, 0, -0.01)), 1).ok());
+  ASSERT_TRUE(scene->AddInstance(box, MakePose(Mat3::Identity(), Vec3(-0.2, 0, 0.075)), 2).ok());
+  ASSERT_TRUE(scene->AddInstance(box, MakePose(Mat3::Identity(), Vec3(0.2, 0.1, 0.075)), 3).ok());
+  scene->Commit();
+  const PinholeCamera cam;
+  const Pose3 X_WC = LookAt(Vec3(-0.9, 0, 0.7), Vec3(0, 0, 0));
+  auto out = scene->Render(cam, X_WC);
+  ASSERT_TRUE(out.ok());
+  std::vector<Eigen::Vector3f> pts;
+  for (const auto& p : DepthToCloud(out->depth, cam).points_C)
+    if (std::isfinite(p.z())) pts.push_back(p);
+  auto seg = SegmentTabletop(pts, SegmentationOptions());
+  ASSERT_TRUE(seg.ok()) << seg.status().ToString();
+  EXPECT_TRUE(seg->plane_found);
+  // The plane normal in W is +z.
+  const Vec3 n_W = X_WC.linear() * seg->plane.head<3>().cast<double>();
+  EXPECT_GT(std::abs(n_W.z()), 0.99);
+  ASSERT_EQ(seg->clusters.size(), 2u);
+  for (const auto& c : seg->clusters) {
+    const Vec3 c_W = X_WC * c.centroid.cast<double>();
+    const bool left = (c_W.head<2>() - Eigen::Vector2d(-0.2, 0)).norm() < 0.06;
+    const bool right = (c_W.head<2>() - Eigen::Vector2d(0.2, 0.1)).norm() < 0.06;
+    EXPECT_TRUE(left || right) << c_W.transpose();
+  }
+}
+
+TEST(Grouping, KeepsConsistentMatchesAndRecoversThePose) {
+  RandomEngine rng = MakeEngine(3);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  std::vector<Eigen::Vector3f> model, scene;
+  const Pose3 X_SM = MakePose(RotationFromYawPitchRoll(0.7, -0.3, 0.2), Vec3(0.1, -0.05, 0.8));
+  for (int i = 0; i < 30; ++i) {
+    model.emplace_back(u(rng), u(rng), u(rng));
+    scene.push_back((X_SM.cast<float>() * model.back()));
+  }
+  std::vector<Correspondence> corrs;
+  for (int i = 0; i < 20; ++i) corrs.push_back({i, i, 0.01f});
+  // Ten wrong matches: model point i paired with an unrelated scene point.
+  for (int i = 20; i < 30; ++i) corrs.push_back({i, (i * 7) % 20, 0.01f});
+  GroupingOptions opt;
+  opt.consistency_m = 0.005;
+  auto groups = GroupCorrespondences(model, scene, corrs, opt);
+  ASSERT_TRUE(groups.ok()) << groups.status().ToString();
+  ASSERT_FALSE(groups->empty());
+  const PoseGroup& best = groups->front();
+  EXPECT_GE(best.members.size(), 18u);
+  for (const auto& m : best.members) EXPECT_EQ(m.model, m.scene) << "an inconsistent match was kept";
+  EXPECT_LT((best.X_SM.translation() - X_SM.translation()).norm(), 1e-3);
+  EXPECT_LT(RotationAngle(best.X_SM.linear(), X_SM.linear()), 1e-3);
+}
+
+TEST(MatchDescriptors, FindsTheNearestAndDropsFarOnes) {
+  Eigen::MatrixXf model(3, 2), scene(2, 2);
+  model << 0, 0, 1, 0, 0, 1;
+  scene << 0.9f, 0.1f, 5, 5;
+  const auto c = MatchDescriptors(model, scene, 0.25f);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].model, 1);
+  EXPECT_EQ(c[0].scene, 0);
+  EXPECT_NEAR(c[0].descriptor_distance_sq, 0.02f, 1e-5);
+}
+
+TEST(Icp, RecoversAKnownPerturbation) {
+  const ObjectModel& m = *ObjectDatabase::Builtin().Find("impactwrench");
+  const SurfaceSamples samples = SampleSurface(m.mesh, 4000, 1);
+  PointIndex target(samples.points_m);
+  // Source: a partial view (points with x > 0) moved by a known transform.
+  const Pose3 X_true = MakePose(RotationFromYawPitchRoll(0.08, -0.05, 0.06), Vec3(0.012, -0.008, 0.01));
+  std::vector<Eigen::Vector3f> source;
+  const Eigen::Isometry3f X_inv = X_true.inverse().cast<float>();
+  for (const auto& p : SampleSurface(m.mesh, 1500, 2).points_m)
+    if (p.x() > -0.02f) source.push_back(X_inv * p);
+  auto r = AlignIcp(source, target, Pose3::Identity());
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_LT((r->X_TS.translation() - X_true.translation()).norm(), 0.002);
+  EXPECT_LT(RotationAngle(r->X_TS.linear(), X_true.linear()) * 180 / M_PI, 1.0);
+  EXPECT_GT(r->inlier_fraction, 0.7);  // of source points within 4 mm of a (sparse, ~5 mm apart) target sample
+  EXPECT_LT(r->rmse_m, 0.003);
+}
+
+TEST(Icp, RejectsBadInput) {
+  PointIndex target({{0, 0, 0}});
+  EXPECT_EQ(AlignIcp({}, target, Pose3::Identity()).status().code(), StatusCode::kInvalidArgument);
+  Pose3 nan = Pose3::Identity();
+  nan.translation().x() = NAN;
+  std::vector<Eigen::Vector3f> pts(20, Eigen::Vector3f::Zero());
+  EXPECT_EQ(AlignIcp(pts, PointIndex(pts), nan).status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(Verification, AcceptsTheTruthAndRejectsAHypothesisThatHidesObservedPoints) {
+  Renderer r;
+  const int can = *r.AddMesh(ObjectDatabase::Builtin().Find("watercan")->mesh);
+  const int wall = *r.AddMesh(mesh::Box({3, 3, 0.02}));
+  // The observed scene: the can in front of a back wall.
+  auto scene = r.CreateScene();
+  const Pose3 X_CO = MakePose(RotationFromYawPitchRoll(0.3, 0, -1.6), Vec3(0, 0.05, 1.0));
+  ASSERT_TRUE(scene->AddInstance(can, X_CO, 1).ok());
+  ASSERT_TRUE(scene->AddInstance(wall, MakePose(Mat3::Identity(), Vec3(0, 0, 1.6)), 2).ok());
+  scene->Commit();
+  const PinholeCamera cam;
+  auto observed = scene->Render(cam, Pose3::Identity());
+  ASSERT_TRUE(observed.ok());
+
+  const Pose3 shifted = MakePose(X_CO.linear(), Vec3(0.3, 0.05, 1.0));    // beside the can, in front of the wall
+  const Pose3 in_front = MakePose(X_CO.linear(), Vec3(0, 0.05, 0.7));     // 30 cm closer: would hide the can
+  auto v = VerifyHypotheses(observed->depth, cam, r, {{can, X_CO}, {can, shifted}, {can, in_front}});
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  EXPECT_TRUE((*v)[0].accepted);
+  EXPECT_TRUE((*v)[0].kept);
+  EXPECT_GT((*v)[0].support_fraction(), 0.9);
+  EXPECT_FALSE((*v)[1].accepted);
+  EXPECT_FALSE((*v)[2].accepted);
+  EXPECT_GT((*v)[2].occluding_px, (*v)[2].rendered_px / 2);
+
+  // Two copies of the true hypothesis conflict: only one survives.
+  auto dup = VerifyHypotheses(observed->depth, cam, r, {{can, X_CO}, {can, X_CO}});
+  ASSERT_TRUE(dup.ok());
+  EXPECT_NE((*dup)[0].kept, (*dup)[1].kept);
+
+  DepthImage wrong = observed->depth;
+  wrong.width_px = 10;
+  EXPECT_EQ(VerifyHypotheses(wrong, cam, r, {}).status().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace vantage
+
+namespace vantage {
+namespace {
+TEST(Icp, PointToPlaneRecoversAKnownPerturbationExactly) {
+  const ObjectModel& m = *ObjectDatabase::Builtin().Find("watercan");
+  const SurfaceSamples samples = SampleSurface(m.mesh, 8000, 1);
+  PointIndex target(samples.points_m);
+  const Pose3 X_true = MakePose(RotationFromYawPitchRoll(0.1, 0.05, -0.06), Vec3(-0.01, 0.015, 0.005));
+  std::vector<Eigen::Vector3f> source;
+  const Eigen::Isometry3f X_inv = X_true.inverse().cast<float>();
+  for (const auto& p : SampleSurface(m.mesh, 1000, 2).points_m)
+    if (p.y() > 0) source.push_back(X_inv * p);  // half the object, like one view
+  auto r = AlignIcp(source, target, Pose3::Identity(), IcpOptions(), &samples.normals);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_LT((r->X_TS.translation() - X_true.translation()).norm(), 0.001);
+  EXPECT_LT(RotationAngle(r->X_TS.linear(), X_true.linear()) * 180 / M_PI, 0.5);
+  std::vector<Eigen::Vector3f> wrong_count(3, Eigen::Vector3f::UnitZ());
+  EXPECT_EQ(AlignIcp(source, target, Pose3::Identity(), IcpOptions(), &wrong_count).status().code(),
+            StatusCode::kInvalidArgument);
+}
+}  // namespace
+}  // namespace vantage

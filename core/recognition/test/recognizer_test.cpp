@@ -1,0 +1,161 @@
+// The whole static pipeline on a small database and rendered scenes.
+#include "core/recognition/recognizer.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "core/sim/scene_generator.h"
+#include "core/sim/scene_renderer.h"
+
+namespace vantage {
+namespace {
+
+const std::vector<std::string> kModels = {"watercan", "handlebottle", "gastank", "cups"};
+
+const ObjectDatabase& SmallObjects() {
+  static const ObjectDatabase db = [] {
+    ObjectDatabase d;
+    for (const auto& n : kModels) EXPECT_TRUE(d.Add(*ObjectDatabase::Builtin().Find(n)).ok());
+    return d;
+  }();
+  return db;
+}
+
+std::shared_ptr<const RecognitionDatabase> SmallDatabase() {
+  static std::shared_ptr<const RecognitionDatabase> db = [] {
+    RecognitionDatabaseOptions o;
+    o.templates.num_viewpoints = 32;
+    auto built = RecognitionDatabase::Build(SmallObjects(), o);
+    EXPECT_TRUE(built.ok()) << built.status().ToString();
+    return std::make_shared<const RecognitionDatabase>(std::move(built).value());
+  }();
+  return db;
+}
+
+std::string TempFile(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("vantage_" + std::to_string(getpid()) + "_" + name)).string();
+}
+
+TEST(RecognitionDatabase, BuildsTemplatesForEveryModelAndView) {
+  const auto db = SmallDatabase();
+  ASSERT_EQ(db->models().size(), kModels.size());
+  EXPECT_EQ(db->templates().size(), kModels.size() * 32);
+  EXPECT_EQ(db->tree().num_templates(), static_cast<int>(db->templates().size()));
+  for (const auto& t : db->templates()) {
+    EXPECT_GT(t.features.size(), 5) << db->models()[t.model_index].name << " view " << t.view_index;
+    // The template camera is 1 m from the model's centre and looks at it.
+    const Vec3 centre = TemplateCentre(*SmallObjects().Find(db->models()[t.model_index].name));
+    EXPECT_NEAR((t.X_OT.translation() - centre).norm(), 1.0, 1e-6);
+  }
+}
+
+TEST(RecognitionDatabase, SaveLoadGivesIdenticalRankings) {
+  const auto db = SmallDatabase();
+  const std::string path = TempFile("db.bin");
+  ASSERT_TRUE(db->Save(path).ok());
+  auto loaded = RecognitionDatabase::Load(path);
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  ASSERT_EQ(loaded->templates().size(), db->templates().size());
+  for (int i : {0, 17, 40, 100}) {
+    const auto& q = db->templates()[i].features.descriptors;
+    auto a = db->tree().Query(q, 10);
+    auto b = loaded->tree().Query(q, 10);
+    ASSERT_TRUE(a.ok() && b.ok());
+    ASSERT_EQ(a->size(), b->size());
+    for (size_t k = 0; k < a->size(); ++k) {
+      EXPECT_EQ((*a)[k].template_index, (*b)[k].template_index);
+      EXPECT_EQ((*a)[k].score, (*b)[k].score);
+    }
+  }
+  // A truncated copy and a file of the wrong kind are DATA_LOSS.
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(TempFile("cut.bin"), std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    std::ofstream(TempFile("junk.bin")) << "hello";
+  }
+  EXPECT_EQ(RecognitionDatabase::Load(TempFile("cut.bin")).status().code(), StatusCode::kDataLoss);
+  EXPECT_EQ(RecognitionDatabase::Load(TempFile("junk.bin")).status().code(), StatusCode::kDataLoss);
+  EXPECT_EQ(RecognitionDatabase::Load(TempFile("none.bin")).status().code(), StatusCode::kNotFound);
+  for (const char* f : {"db.bin", "cut.bin", "junk.bin"}) std::filesystem::remove(TempFile(f));
+}
+
+TEST(Recognizer, ClassifiesEveryModelFromANewViewpoint) {
+  auto rec = Recognizer::Create(SmallDatabase(), SmallObjects());
+  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+  Renderer r;
+  for (size_t m = 0; m < kModels.size(); ++m) {
+    const int mesh = *r.AddMesh(SmallObjects().Find(kModels[m])->mesh);
+    auto scene = r.CreateScene();
+    ASSERT_TRUE(scene->AddInstance(mesh, Pose3::Identity(), 1).ok());
+    scene->Commit();
+    // A viewpoint between the template viewpoints.
+    const Vec3 centre = SmallObjects().Find(kModels[m])->mesh.Bounds().center_m();
+    auto out = scene->Render(PinholeCamera(), LookAt(centre + Vec3(-0.62, -0.55, 0.55), centre));
+    ASSERT_TRUE(out.ok());
+    std::vector<Eigen::Vector3f> pts;
+    for (const auto& p : DepthToCloud(out->depth, PinholeCamera()).points_C)
+      if (std::isfinite(p.z())) pts.push_back(p);
+    auto ranking = (*rec)->Classify(pts, 3);
+    ASSERT_TRUE(ranking.ok());
+    ASSERT_FALSE(ranking->ranking.empty());
+    EXPECT_EQ(ranking->ranking.front().model_index, static_cast<int>(m)) << kModels[m];
+  }
+}
+
+TEST(Recognizer, FindsTheTargetOnATableWithItsPose) {
+  auto rec = Recognizer::Create(SmallDatabase(), SmallObjects());
+  ASSERT_TRUE(rec.ok());
+  int found = 0;
+  const int trials = 4;
+  for (int trial = 0; trial < trials; ++trial) {
+    SceneGeneratorOptions so;
+    so.seed = 100 + trial;
+    so.num_objects = 2;
+    so.candidates = {"cups", "gastank"};
+    so.target = TargetPlacement{"watercan", 0, 0, 0.8 * trial, false};
+    auto scene = GenerateScene(SmallObjects(), so);
+    ASSERT_TRUE(scene.ok()) << scene.status().ToString();
+    auto sr = SceneRenderer::Create(*scene, SmallObjects());
+    ASSERT_TRUE(sr.ok());
+    const PinholeCamera cam;
+    const Pose3 X_WC = CameraLookingAt(Vec3(0, 0, 0.1), 1.0, M_PI + 0.3, 0.6);
+    auto out = (*sr)->Render(cam, X_WC);
+    ASSERT_TRUE(out.ok());
+    auto result = (*rec)->Recognize(out->depth, cam);
+    ASSERT_TRUE(result.ok()) << result.status().ToString();
+    EXPECT_TRUE(result->table_found);
+    const Pose3 X_CO_true = X_WC.inverse() * scene->objects[scene->TargetIndex()].X_WO;
+    for (const Detection& d : result->detections) {
+      if (d.model != "watercan") continue;
+      const double dt = (d.X_CO.translation() - X_CO_true.translation()).norm();
+      const double dr = RotationAngle(d.X_CO.linear(), X_CO_true.linear());
+      if (dt < 0.02 && dr < 10 * M_PI / 180) ++found;
+    }
+  }
+  EXPECT_GE(found, trials - 1) << "the watercan's pose was recovered in " << found << " of " << trials << " scenes";
+}
+
+TEST(Recognizer, RejectsADepthImageThatDoesNotMatchTheCamera) {
+  auto rec = Recognizer::Create(SmallDatabase(), SmallObjects());
+  ASSERT_TRUE(rec.ok());
+  DepthImage d;
+  d.width_px = 640;
+  d.height_px = 480;
+  d.depth_m.assign(100, 1.0f);
+  auto r = (*rec)->Recognize(d, PinholeCamera());
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("does not match"), std::string::npos);
+}
+
+TEST(Recognizer, CreateNeedsTheMeshesOfTheDatabase) {
+  ObjectDatabase other;
+  ASSERT_TRUE(other.Add(*ObjectDatabase::Builtin().Find("pan")).ok());
+  EXPECT_EQ(Recognizer::Create(SmallDatabase(), other).status().code(), StatusCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace vantage
