@@ -1,0 +1,66 @@
+#!/usr/bin/python3
+"""Plots the figures of bench_recognition's JSON: the confusion matrix
+(Fig. 4.4), the noise curve (Fig. 4.5) and the per-stage scene results.
+
+Usage: /usr/bin/python3 bench/plot_recognition.py docs/bench/recognition.json docs/images/
+Needs Debian's python3-matplotlib.
+"""
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def confusion(data, title, path):
+    classes = data["classes"]
+    m = data["confusion"]
+    rows = [[v / max(1, sum(r)) for v in r] for r in m]
+    fig, ax = plt.subplots(figsize=(8, 7))
+    im = ax.imshow(rows, cmap="viridis", vmin=0, vmax=1)
+    ax.set_xticks(range(len(classes)))
+    ax.set_yticks(range(len(classes)))
+    ax.set_xticklabels(classes, rotation=90, fontsize=8)
+    ax.set_yticklabels(classes, fontsize=8)
+    ax.set_xlabel("predicted class")
+    ax.set_ylabel("actual class")
+    ax.set_title(f"{title}: class accuracy {data['accuracy']:.3f} ({data['queries']} queries)")
+    fig.colorbar(im, ax=ax, fraction=0.046)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def noise(points, path):
+    s = [p["sigma_cm"] for p in points]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(s, [p["template_views_accuracy"] for p in points], "o-", label="template views")
+    ax.plot(s, [p["held_out_accuracy"] for p in points], "s-", label="held-out views")
+    ax.set_xscale("log")
+    ax.set_xlabel("Gaussian noise along the ray, sigma [cm]")
+    ax.set_ylabel("class accuracy")
+    ax.set_ylim(0, 1.02)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    ax.set_title("VP-Tree class accuracy against depth noise")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main():
+    data = json.load(open(sys.argv[1]))
+    out = sys.argv[2] if len(sys.argv) > 2 else "."
+    os.makedirs(out, exist_ok=True)
+    if "confusion" in data:
+        confusion(data["confusion"]["held_out_views"], "held-out views", os.path.join(out, "confusion_held_out.png"))
+        confusion(data["confusion"]["template_views"], "template views", os.path.join(out, "confusion_templates.png"))
+    if "noise" in data:
+        noise(data["noise"], os.path.join(out, "noise_curve.png"))
+
+
+if __name__ == "__main__":
+    main()
