@@ -18,6 +18,8 @@ enum class StatusCode {
   kResourceExhausted,  // over a size or count limit
   kDataLoss,           // a file exists but is corrupt or of the wrong version
   kInternal,           // an invariant of ours broke: a bug
+  kCancelled,          // the caller asked the work to stop (e.g. a should_stop hook said so)
+  kDeadlineExceeded,   // the caller's deadline passed before the work finished
 };
 
 const char* StatusCodeName(StatusCode code);
@@ -45,6 +47,8 @@ inline Status FailedPrecondition(std::string m) { return {StatusCode::kFailedPre
 inline Status ResourceExhausted(std::string m) { return {StatusCode::kResourceExhausted, std::move(m)}; }
 inline Status DataLoss(std::string m) { return {StatusCode::kDataLoss, std::move(m)}; }
 inline Status Internal(std::string m) { return {StatusCode::kInternal, std::move(m)}; }
+inline Status Cancelled(std::string m) { return {StatusCode::kCancelled, std::move(m)}; }
+inline Status DeadlineExceeded(std::string m) { return {StatusCode::kDeadlineExceeded, std::move(m)}; }
 
 // A value or the Status that explains why there is none.
 template <typename T>

@@ -63,7 +63,8 @@ Result<ClusterRanking> Recognizer::Classify(const std::vector<Eigen::Vector3f>& 
   return out;
 }
 
-Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const PinholeCamera& camera) const {
+Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const PinholeCamera& camera,
+                                               const ShouldStopFn& should_stop) const {
   VANTAGE_RETURN_IF_ERROR(camera.Validate());
   if (depth.width_px != camera.width_px || depth.height_px != camera.height_px ||
       depth.depth_m.size() != static_cast<size_t>(camera.pixel_count()))
@@ -71,6 +72,11 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
                            std::to_string(depth.height_px) + ", " + std::to_string(depth.depth_m.size()) +
                            " values) does not match the camera (" + std::to_string(camera.width_px) + "x" +
                            std::to_string(camera.height_px) + ")");
+  const auto stopped = [&] { return should_stop && should_stop(); };
+  const auto cancelled = [](const std::string& before) {
+    return Cancelled("recognize: stopped by the caller before " + before);
+  };
+  if (stopped()) return cancelled("segmentation");
   const auto t_start = std::chrono::steady_clock::now();
   RecognitionResult result;
   const OrganisedCloud cloud = DepthToCloud(depth, camera);
@@ -79,6 +85,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
   VANTAGE_ASSIGN_OR_RETURN(Segmentation seg, SegmentTabletop(cloud.points_C, options_.segmentation));
   result.table_found = seg.plane_found;
   result.times.segmentation_ms = Ms(t);
+  const std::string of_n = " of " + std::to_string(seg.clusters.size());
 
   struct Candidate {
     Detection detection;
@@ -87,6 +94,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
   std::vector<Candidate> candidates;
   const auto& templates = db_->templates();
   for (int ci = 0; ci < static_cast<int>(seg.clusters.size()); ++ci) {
+    if (stopped()) return cancelled("the features of cluster " + std::to_string(ci) + of_n);
     const Cluster& cluster = seg.clusters[ci];
     ClusterRanking cr;
     cr.centroid_C = cluster.centroid;
@@ -106,6 +114,9 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     for (size_t i = 0; i < cluster.points.size(); i += stride) icp_source.push_back(cluster.points[i]);
 
     for (const VpTemplateMatch& match : cr.ranking) {
+      if (stopped())
+        return cancelled("the pose of template " + std::to_string(match.template_index) + " (cluster " +
+                         std::to_string(ci) + of_n + ")");
       const TemplateRecord& tmpl = templates[match.template_index];
       // Starting poses: the template's coarse pose, and the pose of the
       // largest geometrically consistent group of correspondences.
@@ -152,6 +163,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
   }
 
   if (options_.use_verification && !candidates.empty()) {
+    if (stopped()) return cancelled("verification");
     t = std::chrono::steady_clock::now();
     std::vector<HypothesisToVerify> hyps;
     for (const auto& c : candidates) hyps.push_back({c.mesh_id, c.detection.X_CO});

@@ -8,6 +8,7 @@
 //   detections (model, X_CO, score).
 // Each stage can be switched off, so its gain can be measured.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -68,6 +69,11 @@ struct RecognitionResult {
   StageTimes times;
 };
 
+// Asked between stages and between clusters and templates of a Recognize
+// call; returning true stops the call with StatusCode::kCancelled. Lets a
+// server honour its client's deadline. Called from the calling thread only.
+using ShouldStopFn = std::function<bool()>;
+
 class Recognizer {
  public:
   // `objects` must hold the meshes of the database's models (by name); they
@@ -75,8 +81,11 @@ class Recognizer {
   static Result<std::unique_ptr<Recognizer>> Create(std::shared_ptr<const RecognitionDatabase> db,
                                                     const ObjectDatabase& objects, const RecognizerOptions& options = {});
 
-  // Thread-safe. INVALID_ARGUMENT when the image does not match the camera.
-  Result<RecognitionResult> Recognize(const DepthImage& depth, const PinholeCamera& camera) const;
+  // Thread-safe. INVALID_ARGUMENT when the image does not match the camera;
+  // CANCELLED when `should_stop` (optional) returned true (the stage reached is
+  // named in the message). A stage that has started runs to its end.
+  Result<RecognitionResult> Recognize(const DepthImage& depth, const PinholeCamera& camera,
+                                      const ShouldStopFn& should_stop = {}) const;
   // The VP-Tree ranking of one object's points (in a sensor frame); top_k best templates.
   Result<ClusterRanking> Classify(const std::vector<Eigen::Vector3f>& points, int top_k) const;
 

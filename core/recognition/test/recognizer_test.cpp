@@ -151,6 +151,55 @@ TEST(Recognizer, RejectsADepthImageThatDoesNotMatchTheCamera) {
   EXPECT_NE(r.status().message().find("does not match"), std::string::npos);
 }
 
+TEST(Recognizer, ShouldStopEndsTheCallBetweenStages) {
+  // A tiny database (one model, few views) keeps this test fast.
+  ObjectDatabase one;
+  ASSERT_TRUE(one.Add(*ObjectDatabase::Builtin().Find("watercan")).ok());
+  RecognitionDatabaseOptions o;
+  o.templates.num_viewpoints = 6;
+  auto built = RecognitionDatabase::Build(one, o);
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+  auto rec = Recognizer::Create(std::make_shared<const RecognitionDatabase>(std::move(built).value()), one);
+  ASSERT_TRUE(rec.ok());
+  SceneGeneratorOptions so;
+  so.seed = 3;
+  so.num_objects = 0;
+  so.target = TargetPlacement{"watercan", 0, 0, 0.3, false};
+  auto scene = GenerateScene(one, so);
+  ASSERT_TRUE(scene.ok()) << scene.status().ToString();
+  auto sr = SceneRenderer::Create(*scene, one);
+  ASSERT_TRUE(sr.ok());
+  const PinholeCamera cam;
+  auto out = (*sr)->Render(cam, CameraLookingAt(Vec3(0, 0, 0.1), 1.0, M_PI, 0.6));
+  ASSERT_TRUE(out.ok());
+
+  // A hook that never stops changes nothing; it is asked between the stages.
+  int asked = 0;
+  auto plain = (*rec)->Recognize(out->depth, cam);
+  auto hooked = (*rec)->Recognize(out->depth, cam, [&] { return ++asked < 0; });
+  ASSERT_TRUE(plain.ok() && hooked.ok());
+  ASSERT_EQ(plain->detections.size(), hooked->detections.size());
+  for (size_t i = 0; i < plain->detections.size(); ++i)
+    EXPECT_TRUE(plain->detections[i].X_CO.isApprox(hooked->detections[i].X_CO));
+  ASSERT_FALSE(plain->clusters.empty());
+  EXPECT_GE(asked, 3);  // before segmentation, before the first cluster, before its first template
+
+  // Stopping at the first question or at a later one is CANCELLED, naming where.
+  auto first = (*rec)->Recognize(out->depth, cam, [] { return true; });
+  EXPECT_EQ(first.status().code(), StatusCode::kCancelled);
+  EXPECT_NE(first.status().message().find("before segmentation"), std::string::npos) << first.status().message();
+  int n = 0;
+  auto second = (*rec)->Recognize(out->depth, cam, [&] { return ++n == 2; });
+  EXPECT_EQ(second.status().code(), StatusCode::kCancelled);
+  EXPECT_NE(second.status().message().find("cluster 0"), std::string::npos) << second.status().message();
+  EXPECT_EQ(n, 2);  // not asked again after it said stop
+  int m = 0;
+  auto last = (*rec)->Recognize(out->depth, cam, [&] { return ++m == asked; });
+  EXPECT_EQ(last.status().code(), StatusCode::kCancelled);
+  EXPECT_STREQ(StatusCodeName(StatusCode::kCancelled), "CANCELLED");
+  EXPECT_STREQ(StatusCodeName(StatusCode::kDeadlineExceeded), "DEADLINE_EXCEEDED");
+}
+
 TEST(Recognizer, CreateNeedsTheMeshesOfTheDatabase) {
   ObjectDatabase other;
   ASSERT_TRUE(other.Add(*ObjectDatabase::Builtin().Find("pan")).ok());
