@@ -4,3 +4,6 @@ target_link_libraries(vantage_bench_util INTERFACE nlohmann_json::nlohmann_json)
 
 add_executable(bench_render render/bench_render.cpp)
 target_link_libraries(bench_render PRIVATE vantage_sim vantage_bench_util embree)
+
+add_executable(bench_recognition recognition/bench_recognition.cpp)
+target_link_libraries(bench_recognition PRIVATE vantage_recognition vantage_sim vantage_bench_util)

@@ -29,6 +29,8 @@ int DescriptorDimension(DescriptorKind kind) { return kind == DescriptorKind::kS
 
 Status FeatureOptions::Validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  if (!(std::isfinite(smoothing_radius_m) && smoothing_radius_m >= 0))
+    return InvalidArgument("features.smoothing_radius_m must be >= 0");
   if (!positive(keypoint_spacing_m)) return InvalidArgument("features.keypoint_spacing_m must be > 0");
   if (!positive(normal_radius_m)) return InvalidArgument("features.normal_radius_m must be > 0");
   if (!positive(descriptor_radius_m)) return InvalidArgument("features.descriptor_radius_m must be > 0");
@@ -75,6 +77,19 @@ Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, con
   if (cloud->size() < kMinPoints) return out;
 
   auto tree = pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  if (opt.smoothing_radius_m > 0) {
+    tree->setInputCloud(cloud);
+    pcl::PointCloud<pcl::PointXYZ>::Ptr smoothed(new pcl::PointCloud<pcl::PointXYZ>(*cloud));
+    std::vector<int> idx;
+    std::vector<float> d2;
+    for (size_t i = 0; i < cloud->size(); ++i) {
+      if (tree->radiusSearch((*cloud)[i], opt.smoothing_radius_m, idx, d2) <= 1) continue;
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      for (int j : idx) sum += (*cloud)[j].getVector3fMap();
+      (*smoothed)[i].getVector3fMap() = sum / static_cast<float>(idx.size());
+    }
+    cloud = smoothed;
+  }
   pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne(opt.num_threads);
   ne.setInputCloud(cloud);
   ne.setSearchMethod(tree);

@@ -111,6 +111,7 @@ Status RecognitionDatabase::Save(const std::string& path) const {
   w.Pod(o.templates.radius_m);
   w.Pod(o.templates.camera);
   w.Pod<std::int32_t>(static_cast<int>(o.features.kind));
+  w.Pod(o.features.smoothing_radius_m);
   w.Pod(o.features.keypoint_spacing_m);
   w.Pod(o.features.normal_radius_m);
   w.Pod(o.features.descriptor_radius_m);
@@ -158,6 +159,7 @@ Result<RecognitionDatabase> RecognitionDatabase::Load(const std::string& path) {
   o.templates.radius_m = r.Pod<double>();
   o.templates.camera = r.Pod<PinholeCamera>();
   o.features.kind = static_cast<DescriptorKind>(r.Pod<std::int32_t>());
+  o.features.smoothing_radius_m = r.Pod<double>();
   o.features.keypoint_spacing_m = r.Pod<double>();
   o.features.normal_radius_m = r.Pod<double>();
   o.features.descriptor_radius_m = r.Pod<double>();

@@ -44,7 +44,7 @@ struct ModelRecord {
 
 class RecognitionDatabase {
  public:
-  static constexpr int kFormatVersion = 1;
+  static constexpr int kFormatVersion = 2;
 
   // Renders the templates, computes their features and trains the VP-Tree.
   static Result<RecognitionDatabase> Build(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options,

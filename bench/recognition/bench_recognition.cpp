@@ -1,0 +1,418 @@
+// bench_recognition: the static recognition experiments of the dissertation's
+// chapter 4 on the built-in database, plus what the issue asks for on top.
+//
+//   --part confusion   Fig. 4.4: class accuracy and the confusion matrix, with
+//                      (a) the template views themselves as queries (the
+//                      dissertation's protocol) and (b) 48 held-out views.
+//   --part noise       Fig. 4.5: class accuracy against Gaussian noise along
+//                      the ray, σ = 0.05, 0.1, 0.5, 1, 5 cm.
+//   --part scenes      cluttered tabletop scenes: precision, recall, pose
+//                      errors and ADD(-S) < 10% of the diameter, for the VP-Tree
+//                      alone, + grouping, + ICP, + verification; stage times.
+//   --part scaling     VP-Tree query time against database size (5, 10, 21
+//                      models) and brute-force descriptor matching.
+//   --part all         everything (default).
+// Options: --json FILE, --db-cache DIR (trained databases are cached there),
+//          --smoothing M (surface smoothing radius of the features, metres),
+//          --scenes N (default 50), --quick (fewer queries and scenes).
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "bench_util.h"
+#include "core/common/random.h"
+#include "core/recognition/recognizer.h"
+#include "core/render/noise.h"
+#include "core/sim/scene_generator.h"
+#include "core/sim/scene_renderer.h"
+
+namespace vantage {
+namespace {
+
+using nlohmann::json;
+
+std::string Arg(int argc, char** argv, const char* name, const std::string& fallback) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == name) return argv[i + 1];
+  return fallback;
+}
+
+// The 21 training classes of the dissertation (the impact wrench is not one).
+ObjectDatabase DissertationClasses(int count = 21) {
+  ObjectDatabase db;
+  for (const auto& m : ObjectDatabase::Builtin().models())
+    if (m.name != "impactwrench" && db.size() < count) (void)db.Add(m);
+  return db;
+}
+
+// Database options of this run (--smoothing M sets the surface smoothing radius).
+RecognitionDatabaseOptions g_db_options;
+
+std::shared_ptr<const RecognitionDatabase> LoadOrBuild(const ObjectDatabase& objects, const std::string& cache_dir) {
+  char smoothing[32];
+  std::snprintf(smoothing, sizeof smoothing, "_s%.4f", g_db_options.features.smoothing_radius_m);
+  std::string key = "recog_" + std::to_string(objects.size()) + "models" + smoothing + "_v" +
+                    std::to_string(RecognitionDatabase::kFormatVersion);
+  const std::string path = cache_dir + "/" + key + ".db";
+  if (auto db = RecognitionDatabase::Load(path); db.ok() && db->models().size() == static_cast<size_t>(objects.size())) {
+    std::printf("loaded %s\n", path.c_str());
+    return std::make_shared<const RecognitionDatabase>(std::move(db).value());
+  }
+  std::printf("training a database of %d models (48 views each)...\n", objects.size());
+  const double t0 = bench::NowSeconds();
+  int last = -1;
+  auto db = RecognitionDatabase::Build(objects, g_db_options, [&](int done, int total) {
+    const int pct = 100 * done / total;
+    if (pct / 10 != last / 10) std::printf("  %3d%%\n", pct), std::fflush(stdout), last = pct;
+  });
+  if (!db.ok()) {
+    std::fprintf(stderr, "bench_recognition: %s\n", db.status().ToString().c_str());
+    std::exit(1);
+  }
+  std::printf("trained in %.1f s\n", bench::NowSeconds() - t0);
+  std::filesystem::create_directories(cache_dir);
+  (void)db->Save(path);
+  return std::make_shared<const RecognitionDatabase>(std::move(db).value());
+}
+
+// Renders model `m` alone from camera pose X_OC (object at the origin) and
+// returns its points in C, with optional Gaussian noise along the ray.
+std::vector<Eigen::Vector3f> RenderView(const RenderScene& scene, const PinholeCamera& cam, const Pose3& X_OC,
+                                        double sigma_m, std::uint64_t seed) {
+  auto out = scene.Render(cam, X_OC, RenderOptions{1, false, false});
+  if (!out.ok()) return {};
+  if (sigma_m > 0) {
+    NoiseOptions n;
+    n.kind = NoiseKind::kGaussianRay;
+    n.sigma_m = sigma_m;
+    (void)ApplyDepthNoise(*out, cam, n, seed);
+  }
+  std::vector<Eigen::Vector3f> pts;
+  for (const auto& p : DepthToCloud(out->depth, cam).points_C)
+    if (std::isfinite(p.z())) pts.push_back(p);
+  return pts;
+}
+
+struct ClassificationRun {
+  int queries = 0, correct = 0;
+  std::vector<std::vector<int>> confusion;  // [true][predicted]
+  double seconds = 0;
+  double accuracy() const { return queries ? static_cast<double>(correct) / queries : 0.0; }
+};
+
+// Classifies views of every model: `held_out` = a rotated viewpoint set,
+// otherwise the template viewpoints. `stride` skips views for speed.
+ClassificationRun Classify(const Recognizer& rec, const ObjectDatabase& objects, bool held_out, double sigma_m, int stride) {
+  const auto& db = rec.database();
+  const int n = objects.size();
+  ClassificationRun run;
+  run.confusion.assign(n, std::vector<int>(n, 0));
+  Renderer renderer;
+  std::vector<std::unique_ptr<RenderScene>> scenes;
+  for (const auto& m : objects.models()) {
+    auto s = renderer.CreateScene();
+    (void)s->AddInstance(renderer.AddMesh(m.mesh).value(), Pose3::Identity(), 1);
+    s->Commit();
+    scenes.push_back(std::move(s));
+  }
+  // Held-out viewpoints: the template sphere turned by a fixed rotation.
+  const Mat3 R_turn = RotationFromYawPitchRoll(0.37, 0.21, 0.53);
+  struct Job {
+    int model, view;
+    Pose3 X_OC;
+  };
+  std::vector<Job> jobs;
+  for (const auto& t : db.templates()) {
+    if (t.view_index % stride) continue;
+    Pose3 X = t.X_OT;
+    if (held_out) {
+      const Vec3 c = TemplateCentre(*objects.Find(db.models()[t.model_index].name));
+      const Vec3 eye = c + R_turn * (t.X_OT.translation() - c);
+      X = LookAt(eye, c);
+    }
+    jobs.push_back({t.model_index, t.view_index, X});
+  }
+  std::atomic<int> next{0};
+  std::mutex mutex;
+  const double t0 = bench::NowSeconds();
+  auto worker = [&] {
+    for (int j; (j = next.fetch_add(1)) < static_cast<int>(jobs.size());) {
+      const Job& job = jobs[j];
+      const auto pts = RenderView(*scenes[job.model], db.options().templates.camera, job.X_OC, sigma_m, DeriveSeed(99, j));
+      auto r = rec.Classify(pts, 1);
+      const int predicted = (r.ok() && !r->ranking.empty()) ? r->ranking.front().model_index : -1;
+      std::lock_guard lock(mutex);
+      ++run.queries;
+      if (predicted == job.model) ++run.correct;
+      if (predicted >= 0) ++run.confusion[job.model][predicted];
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < 2; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  run.seconds = bench::NowSeconds() - t0;
+  return run;
+}
+
+json ConfusionJson(const ClassificationRun& r, const ObjectDatabase& objects) {
+  return {{"queries", r.queries}, {"accuracy", r.accuracy()}, {"confusion", r.confusion}, {"classes", objects.names()},
+          {"seconds", r.seconds}};
+}
+
+// --- cluttered scenes ------------------------------------------------------
+
+struct StageConfig {
+  const char* name;
+  bool grouping, icp, verification;
+};
+
+struct SceneStats {
+  int gt_visible = 0, detections = 0, true_positives = 0;
+  std::vector<double> rot_err_deg, trans_err_cm;
+  int add_ok = 0;  // true positives with ADD(-S) < 10% of the diameter
+  std::vector<double> scene_ms;
+  StageTimes stage_sum;
+};
+
+// Mean distance between the model's samples under two poses (ADD), or to the
+// closest transformed sample (ADD-S, for symmetric objects).
+double AddError(const ModelRecord& m, const Pose3& X_est, const Pose3& X_true) {
+  const auto& pts = m.samples_O.points_m;
+  const size_t step = std::max<size_t>(1, pts.size() / 500);
+  std::vector<Eigen::Vector3f> truth;
+  for (size_t i = 0; i < pts.size(); i += step) truth.push_back((X_true.cast<float>() * pts[i]));
+  double sum = 0;
+  int n = 0;
+  if (m.symmetric_about_z) {
+    PointIndex index(truth);
+    for (size_t i = 0; i < pts.size(); i += step, ++n) sum += std::sqrt(index.Nearest(X_est.cast<float>() * pts[i]).second);
+  } else {
+    for (size_t i = 0, k = 0; i < pts.size(); i += step, ++k, ++n) sum += ((X_est.cast<float>() * pts[i]) - truth[k]).norm();
+  }
+  return n ? sum / n : 0;
+}
+
+double RotationErrorDeg(const ModelRecord& m, const Pose3& a, const Pose3& b) {
+  if (m.symmetric_about_z) {  // only the axis is observable
+    const double c = std::clamp(a.linear().col(2).dot(b.linear().col(2)), -1.0, 1.0);
+    return std::acos(c) * 180 / M_PI;
+  }
+  return RotationAngle(a.linear(), b.linear()) * 180 / M_PI;
+}
+
+json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const ObjectDatabase& objects, int num_scenes) {
+  const std::vector<StageConfig> configs = {{"vp_tree", false, false, false},
+                                            {"+grouping", true, false, false},
+                                            {"+icp", true, true, false},
+                                            {"+verification", true, true, true}};
+  std::vector<std::unique_ptr<Recognizer>> recognizers;
+  for (const auto& c : configs) {
+    RecognizerOptions o;
+    o.use_grouping = c.grouping;
+    o.use_icp = c.icp;
+    o.use_verification = c.verification;
+    recognizers.push_back(Recognizer::Create(db, objects, o).value());
+  }
+  std::vector<SceneStats> stats(configs.size());
+  const PinholeCamera cam;
+  NoiseOptions noise;
+  noise.kind = NoiseKind::kStructuredLight;
+  for (int s = 0; s < num_scenes; ++s) {
+    RandomEngine rng = MakeEngine(2024, s);
+    std::uniform_real_distribution<double> u(0, 1);
+    SceneGeneratorOptions so;
+    so.seed = 5000 + s;
+    so.num_objects = 5 + static_cast<int>(rng() % 6);  // 5..10
+    auto scene = GenerateScene(objects, so);
+    if (!scene.ok()) continue;
+    auto sr = SceneRenderer::Create(*scene, objects).value();
+    const Pose3 X_WC = CameraLookingAt(Vec3(0, 0, 0.05), 1.0 + 0.3 * u(rng), 2 * M_PI * u(rng), (35 + 20 * u(rng)) * M_PI / 180);
+    auto out = sr->Render(cam, X_WC, RenderOptions{2, true, true}, noise, DeriveSeed(7, s)).value();
+    // Ground truth: objects with at least 1000 visible pixels.
+    std::map<int, int> pixels;
+    for (auto l : out.labels.labels) ++pixels[l];
+    struct Gt {
+      int model;
+      Pose3 X_CO;
+    };
+    std::vector<Gt> gt;
+    for (size_t i = 0; i < scene->objects.size(); ++i)
+      if (pixels[Scene::LabelOfObject(static_cast<int>(i))] >= 1000)
+        gt.push_back({db->ModelIndex(scene->objects[i].model), X_WC.inverse() * scene->objects[i].X_WO});
+    for (size_t c = 0; c < configs.size(); ++c) {
+      auto result = recognizers[c]->Recognize(out.depth, cam);
+      if (!result.ok()) continue;
+      SceneStats& st = stats[c];
+      st.gt_visible += static_cast<int>(gt.size());
+      st.detections += static_cast<int>(result->detections.size());
+      st.scene_ms.push_back(result->times.total_ms);
+      st.stage_sum.segmentation_ms += result->times.segmentation_ms;
+      st.stage_sum.features_ms += result->times.features_ms;
+      st.stage_sum.vp_tree_ms += result->times.vp_tree_ms;
+      st.stage_sum.grouping_ms += result->times.grouping_ms;
+      st.stage_sum.icp_ms += result->times.icp_ms;
+      st.stage_sum.verification_ms += result->times.verification_ms;
+      std::vector<char> used(gt.size(), 0);
+      for (const Detection& d : result->detections) {  // best score first
+        const ModelRecord& m = db->models()[d.model_index];
+        const double gate = std::max(0.05, 0.25 * m.diameter_m);
+        int best = -1;
+        double best_dist = gate;
+        for (size_t g = 0; g < gt.size(); ++g) {
+          if (used[g] || gt[g].model != d.model_index) continue;
+          const double dist = (gt[g].X_CO.translation() - d.X_CO.translation()).norm();
+          if (dist < best_dist) best_dist = dist, best = static_cast<int>(g);
+        }
+        if (best < 0) continue;
+        used[best] = 1;
+        ++st.true_positives;
+        st.trans_err_cm.push_back(100 * best_dist);
+        st.rot_err_deg.push_back(RotationErrorDeg(m, d.X_CO, gt[best].X_CO));
+        if (AddError(m, d.X_CO, gt[best].X_CO) < 0.1 * m.diameter_m) ++st.add_ok;
+      }
+    }
+    std::printf("  scene %2d: %zu objects, %zu visible\n", s, scene->objects.size(), gt.size());
+    std::fflush(stdout);
+  }
+  json out;
+  std::printf("\n%-15s %9s %9s %12s %12s %10s %10s\n", "stage", "precision", "recall", "median rot", "median trans",
+              "ADD<10%", "median ms");
+  for (size_t c = 0; c < configs.size(); ++c) {
+    const SceneStats& st = stats[c];
+    const double precision = st.detections ? static_cast<double>(st.true_positives) / st.detections : 0;
+    const double recall = st.gt_visible ? static_cast<double>(st.true_positives) / st.gt_visible : 0;
+    const double add = st.true_positives ? static_cast<double>(st.add_ok) / st.true_positives : 0;
+    const double med_r = bench::Median(st.rot_err_deg), med_t = bench::Median(st.trans_err_cm);
+    std::printf("%-15s %9.3f %9.3f %10.1f° %10.2fcm %10.3f %10.0f\n", configs[c].name, precision, recall, med_r, med_t, add,
+                bench::Median(st.scene_ms));
+    const double n = std::max<size_t>(1, st.scene_ms.size());
+    out[configs[c].name] = {{"precision", precision},
+                            {"recall", recall},
+                            {"true_positives", st.true_positives},
+                            {"detections", st.detections},
+                            {"visible_objects", st.gt_visible},
+                            {"median_rotation_error_deg", med_r},
+                            {"median_translation_error_cm", med_t},
+                            {"add_under_10pct_of_diameter", add},
+                            {"median_scene_ms", bench::Median(st.scene_ms)},
+                            {"mean_stage_ms",
+                             {{"segmentation", st.stage_sum.segmentation_ms / n},
+                              {"features", st.stage_sum.features_ms / n},
+                              {"vp_tree", st.stage_sum.vp_tree_ms / n},
+                              {"grouping", st.stage_sum.grouping_ms / n},
+                              {"icp", st.stage_sum.icp_ms / n},
+                              {"verification", st.stage_sum.verification_ms / n}}}};
+  }
+  out["scenes"] = num_scenes;
+  out["protocol"] =
+      "5-10 random built-in objects (21 classes) settled on a 1.6 x 1.0 m table, camera 1.0-1.3 m from the table centre "
+      "at 35-55 deg elevation and a random azimuth, structured-light noise; an object counts as visible with >= 1000 "
+      "pixels; a detection is a true positive when its model matches a visible object whose origin lies within "
+      "max(5 cm, diameter/4) of the detected one";
+  return out;
+}
+
+// --- scaling ------------------------------------------------------------------
+
+json RunScaling(const std::string& cache_dir, int queries) {
+  json out = json::array();
+  std::printf("\n%-8s %10s %14s %16s %8s\n", "models", "templates", "vp-tree ms", "brute-force ms", "speed-up");
+  for (int n : {5, 10, 21}) {
+    const ObjectDatabase objects = DissertationClasses(n);
+    auto db = LoadOrBuild(objects, cache_dir);
+    // All template descriptors stacked, for brute-force matching.
+    Eigen::Index rows = 0;
+    for (const auto& t : db->templates()) rows += t.features.descriptors.rows();
+    Eigen::MatrixXf all(rows, db->tree().descriptor_dim());
+    Eigen::Index r = 0;
+    for (const auto& t : db->templates()) {
+      all.middleRows(r, t.features.descriptors.rows()) = t.features.descriptors;
+      r += t.features.descriptors.rows();
+    }
+    const Eigen::VectorXf norms = all.rowwise().squaredNorm();
+    std::vector<double> vt, bt;
+    for (int q = 0; q < queries; ++q) {
+      const auto& query = db->templates()[(q * 37) % db->templates().size()].features.descriptors;
+      double t0 = bench::NowSeconds();
+      (void)db->tree().Query(query, 10);
+      vt.push_back(bench::NowSeconds() - t0);
+      t0 = bench::NowSeconds();
+      // Brute force: every query descriptor against every template descriptor.
+      const Eigen::MatrixXf d = (-2.0f * (query * all.transpose())).rowwise() + norms.transpose();
+      volatile Eigen::Index sink = 0;
+      for (Eigen::Index k = 0; k < d.rows(); ++k) {
+        Eigen::Index best;
+        d.row(k).minCoeff(&best);
+        sink = sink + best;
+      }
+      bt.push_back(bench::NowSeconds() - t0);
+    }
+    const double v = bench::Median(vt) * 1e3, b = bench::Median(bt) * 1e3;
+    std::printf("%-8d %10zu %14.3f %16.2f %7.0fx\n", n, db->templates().size(), v, b, b / v);
+    out.push_back({{"models", n}, {"templates", db->templates().size()}, {"descriptors", rows},
+                   {"vp_tree_query_ms", v}, {"brute_force_ms", b}, {"speed_up", b / v}});
+  }
+  return out;
+}
+
+}  // namespace
+}  // namespace vantage
+
+int main(int argc, char** argv) {
+  using namespace vantage;
+  const std::string part = Arg(argc, argv, "--part", "all");
+  const std::string json_path = bench::JsonPathFromArgs(argc, argv);
+  const std::string cache = Arg(argc, argv, "--db-cache", "bench-cache");
+  const bool quick = bench::HasFlag(argc, argv, "--quick");
+  const int num_scenes = std::stoi(Arg(argc, argv, "--scenes", quick ? "10" : "50"));
+  const bool all = part == "all";
+  g_db_options.features.smoothing_radius_m = std::stod(Arg(argc, argv, "--smoothing", "0"));
+
+  nlohmann::json out;
+  out["bench"] = "recognition";
+  out["machine"] = bench::Machine();
+  out["feature_smoothing_radius_m"] = g_db_options.features.smoothing_radius_m;
+  const ObjectDatabase objects = DissertationClasses();
+  auto db = LoadOrBuild(objects, cache);
+  auto rec = Recognizer::Create(db, objects).value();
+  const int stride = quick ? 4 : 1;
+
+  if (all || part == "confusion") {
+    std::printf("\nclass accuracy (%zu templates)\n", db->templates().size());
+    const auto own = Classify(*rec, objects, false, 0.0, stride);
+    std::printf("  template views as queries: %.3f (%d queries, %.0f s)\n", own.accuracy(), own.queries, own.seconds);
+    const auto held = Classify(*rec, objects, true, 0.0, stride);
+    std::printf("  held-out views:            %.3f (%d queries, %.0f s)\n", held.accuracy(), held.queries, held.seconds);
+    out["confusion"]["template_views"] = ConfusionJson(own, objects);
+    out["confusion"]["held_out_views"] = ConfusionJson(held, objects);
+  }
+  if (all || part == "noise") {
+    std::printf("\nclass accuracy against Gaussian noise along the ray\n  sigma [cm]   template views   held-out views\n");
+    for (double sigma_cm : {0.05, 0.1, 0.5, 1.0, 5.0}) {
+      const auto own = Classify(*rec, objects, false, sigma_cm / 100, 2 * stride);
+      const auto held = Classify(*rec, objects, true, sigma_cm / 100, 2 * stride);
+      std::printf("  %10.2f %16.3f %16.3f\n", sigma_cm, own.accuracy(), held.accuracy());
+      std::fflush(stdout);
+      out["noise"].push_back({{"sigma_cm", sigma_cm},
+                              {"template_views_accuracy", own.accuracy()},
+                              {"held_out_accuracy", held.accuracy()},
+                              {"queries", own.queries + held.queries}});
+    }
+  }
+  if (all || part == "scenes") {
+    std::printf("\ncluttered scenes (%d)\n", num_scenes);
+    out["scenes"] = RunScenes(db, objects, num_scenes);
+  }
+  if (all || part == "scaling") out["scaling"] = RunScaling(cache, quick ? 20 : 100);
+
+  if (!json_path.empty()) {
+    std::ofstream(json_path) << out.dump(2) << "\n";
+    std::printf("\nwrote %s\n", json_path.c_str());
+  }
+  return 0;
+}
