@@ -371,7 +371,7 @@ int main(int argc, char** argv) {
   const bool quick = bench::HasFlag(argc, argv, "--quick");
   const int num_scenes = std::stoi(Arg(argc, argv, "--scenes", quick ? "10" : "50"));
   const bool all = part == "all";
-  g_db_options.features.smoothing_radius_m = std::stod(Arg(argc, argv, "--smoothing", "0"));
+  g_db_options.features.smoothing_radius_m = std::stod(Arg(argc, argv, "--smoothing", std::to_string(FeatureOptions().smoothing_radius_m)));
 
   nlohmann::json out;
   out["bench"] = "recognition";

@@ -23,7 +23,7 @@ struct FeatureOptions {
   // Surface smoothing before normals: every point moves to the centroid of its
   // neighbours within this radius (0 = off). Applied to templates and queries
   // alike, it makes descriptors robust to depth noise of about the radius.
-  double smoothing_radius_m = 0.0;
+  double smoothing_radius_m = 0.02;
   double keypoint_spacing_m = 0.015;   // uniform-sampling voxel size for keypoints
   double normal_radius_m = 0.015;      // support radius of the normals
   double descriptor_radius_m = 0.04;   // support radius of SHOT / FPFH

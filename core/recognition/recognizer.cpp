@@ -28,6 +28,7 @@ Status RecognizerOptions::Validate() const {
   VANTAGE_RETURN_IF_ERROR(verification.Validate());
   if (top_templates < 1) return InvalidArgument("recognizer.top_templates must be >= 1");
   if (icp_max_points < 10) return InvalidArgument("recognizer.icp_max_points must be >= 10");
+  if (feature_threads < 1) return InvalidArgument("recognizer.feature_threads must be >= 1");
   if (!(max_descriptor_distance_sq > 0)) return InvalidArgument("recognizer.max_descriptor_distance_sq must be > 0");
   return Status::Ok();
 }
@@ -50,6 +51,12 @@ Result<std::unique_ptr<Recognizer>> Recognizer::Create(std::shared_ptr<const Rec
   return r;
 }
 
+FeatureOptions Recognizer::QueryFeatureOptions() const {
+  FeatureOptions f = db_->options().features;  // exactly as the templates were described ...
+  f.num_threads = options_.feature_threads;    // ... but on more threads
+  return f;
+}
+
 Result<ClusterRanking> Recognizer::Classify(const std::vector<Eigen::Vector3f>& points, int top_k) const {
   if (top_k < 1) return InvalidArgument("classify: top_k must be >= 1");
   ClusterRanking out;
@@ -57,7 +64,7 @@ Result<ClusterRanking> Recognizer::Classify(const std::vector<Eigen::Vector3f>& 
   out.num_points = static_cast<int>(sampled.size());
   for (const auto& p : sampled) out.centroid_C += p;
   if (!sampled.empty()) out.centroid_C /= static_cast<float>(sampled.size());
-  VANTAGE_ASSIGN_OR_RETURN(Features f, ComputeFeatures(sampled, db_->options().features));
+  VANTAGE_ASSIGN_OR_RETURN(Features f, ComputeFeatures(sampled, QueryFeatureOptions()));
   out.num_features = f.size();
   VANTAGE_ASSIGN_OR_RETURN(out.ranking, db_->tree().Query(f.descriptors, top_k));
   return out;
@@ -100,7 +107,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     cr.centroid_C = cluster.centroid;
     cr.num_points = static_cast<int>(cluster.points.size());
     t = std::chrono::steady_clock::now();
-    VANTAGE_ASSIGN_OR_RETURN(Features f, ComputeFeatures(cluster.points, db_->options().features));
+    VANTAGE_ASSIGN_OR_RETURN(Features f, ComputeFeatures(cluster.points, QueryFeatureOptions()));
     cr.num_features = f.size();
     result.times.features_ms += Ms(t);
     t = std::chrono::steady_clock::now();

@@ -28,6 +28,7 @@ struct RecognizerOptions {
   SegmentationOptions segmentation;
   int top_templates = 5;                 // templates per cluster turned into hypotheses
   int icp_max_points = 800;              // cluster points used by ICP (an even subset)
+  int feature_threads = 2;               // OpenMP threads for normals and descriptors of a query
   float max_descriptor_distance_sq = 0.25f;  // SHOT descriptors are unit length
   bool use_grouping = true;
   bool use_icp = true;
@@ -94,6 +95,7 @@ class Recognizer {
 
  private:
   Recognizer() = default;
+  FeatureOptions QueryFeatureOptions() const;
   std::shared_ptr<const RecognitionDatabase> db_;
   RecognizerOptions options_;
   std::unique_ptr<Renderer> renderer_;
