@@ -30,6 +30,9 @@ find_package(PNG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)        # gRPC::grpc++, gRPC::grpc++_reflection (Debian: 1.51)
+find_package(prometheus-cpp CONFIG REQUIRED)  # prometheus-cpp::pull (Debian: 1.0)
 # PCL's features component drags in VTK, whose Debian config needs MPI: no VTK
 # is linked, so disable the lookup (../shared/notes/dependencies.md).
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
@@ -44,6 +47,7 @@ endif()
 
 add_subdirectory(proto)
 add_subdirectory(core)      # unit tests live beside the code: core/<capability>/test/
+add_subdirectory(server)    # gRPC servers: depend on core/ and proto/
 add_subdirectory(client)
 if(VANTAGE_BUILD_TESTS)
   add_subdirectory(tests)   # integration and end-to-end tests

@@ -1,0 +1,491 @@
+#include "server/recognition_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "server/status_mapping.h"
+
+namespace vantage::server {
+namespace {
+
+static_assert(std::endian::native == std::endian::little, "the wire format is little-endian");
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// ---------------------------------------------------------------------------
+// proto -> core, with a message naming the field for every rejection.
+
+Status DecodeIntrinsics(const v1::CameraIntrinsics& in, const std::string& field, std::size_t max_pixels,
+                        PinholeCamera* out) {
+  if (in.width_px() == 0) return InvalidArgument(field + ".width_px must be > 0 (got 0)");
+  if (in.height_px() == 0) return InvalidArgument(field + ".height_px must be > 0 (got 0)");
+  const std::uint64_t pixels = std::uint64_t{in.width_px()} * in.height_px();
+  if (pixels > max_pixels)
+    return ResourceExhausted(field + ": " + std::to_string(in.width_px()) + " x " + std::to_string(in.height_px()) +
+                             " = " + std::to_string(pixels) + " pixels is over the server's limit of " +
+                             std::to_string(max_pixels) + " pixels (--max-message-mb)");
+  const std::pair<const char*, double> focal[] = {{"fx_px", in.fx_px()}, {"fy_px", in.fy_px()}};
+  for (const auto& [name, v] : focal)
+    if (!(std::isfinite(v) && v > 0)) return InvalidArgument(field + "." + name + " must be > 0 (got " + Num(v) + ")");
+  const std::pair<const char*, double> centre[] = {{"cx_px", in.cx_px()}, {"cy_px", in.cy_px()}};
+  for (const auto& [name, v] : centre)
+    if (!std::isfinite(v)) return InvalidArgument(field + "." + name + " must be finite (got " + Num(v) + ")");
+  PinholeCamera c;
+  c.width_px = static_cast<int>(in.width_px());
+  c.height_px = static_cast<int>(in.height_px());
+  c.fx_px = in.fx_px();
+  c.fy_px = in.fy_px();
+  c.cx_px = in.cx_px();
+  c.cy_px = in.cy_px();
+  c.max_range_m = 1e6;  // the request's depths are taken as they are
+  *out = c;
+  return Status::Ok();
+}
+
+// X_WC: the camera ("camera", or empty) in a world frame ("world" if empty).
+Status DecodeCameraPose(const v1::Pose& p, const std::string& field, Pose3* X_WC, std::string* world_frame) {
+  if (!p.child_frame().empty() && p.child_frame() != "camera")
+    return InvalidArgument(field + ".child_frame is '" + p.child_frame() +
+                           "'; X_WC is the pose of the camera, child_frame 'camera' (or empty)");
+  const auto& t = p.translation_m();
+  const auto& q = p.rotation();
+  for (double v : {t.x(), t.y(), t.z()})
+    if (!std::isfinite(v)) return InvalidArgument(field + ".translation_m must be finite (got " + Num(v) + ")");
+  const double n = std::sqrt(q.w() * q.w() + q.x() * q.x() + q.y() * q.y() + q.z() * q.z());
+  if (!(std::abs(n - 1.0) < 1e-3))
+    return InvalidArgument(field + ".rotation must be a unit quaternion (w, x, y, z); its norm is " + Num(n));
+  *X_WC = MakePose(Quat(q.w() / n, q.x() / n, q.y() / n, q.z() / n), Vec3(t.x(), t.y(), t.z()));
+  *world_frame = p.parent_frame().empty() ? "world" : p.parent_frame();
+  return Status::Ok();
+}
+
+std::string Pixel(std::size_t i, int width) {
+  return "(" + std::to_string(i % width) + ", " + std::to_string(i / width) + ")";
+}
+
+Status SizeMismatch(const std::string& field, std::size_t bytes, const PinholeCamera& c, int bytes_per_pixel,
+                    const char* what) {
+  return InvalidArgument(field + " has " + std::to_string(bytes) + " bytes; " + std::to_string(c.width_px) + " x " +
+                         std::to_string(c.height_px) + " needs " +
+                         std::to_string(static_cast<std::size_t>(c.pixel_count()) * bytes_per_pixel) + " (" + what +
+                         ")");
+}
+
+Status DecodeDepthImage(const v1::DepthImage& in, std::size_t max_pixels, PinholeCamera* camera, DepthImage* depth) {
+  if (!in.has_intrinsics()) return InvalidArgument("depth_image.intrinsics is missing");
+  VANTAGE_RETURN_IF_ERROR(DecodeIntrinsics(in.intrinsics(), "depth_image.intrinsics", max_pixels, camera));
+  const std::size_t n = static_cast<std::size_t>(camera->pixel_count());
+  depth->width_px = camera->width_px;
+  depth->height_px = camera->height_px;
+  depth->depth_m.resize(n);
+  switch (in.data_case()) {
+    case v1::DepthImage::kDepthMmU16: {
+      const std::string& b = in.depth_mm_u16();
+      if (b.size() != 2 * n) return SizeMismatch("depth_image.depth_mm_u16", b.size(), *camera, 2, "uint16 millimetres");
+      for (std::size_t i = 0; i < n; ++i) {
+        std::uint16_t mm;
+        std::memcpy(&mm, b.data() + 2 * i, 2);
+        depth->depth_m[i] = static_cast<float>(mm) * 0.001f;
+      }
+      return Status::Ok();
+    }
+    case v1::DepthImage::kDepthMF32: {
+      const std::string& b = in.depth_m_f32();
+      if (b.size() != 4 * n) return SizeMismatch("depth_image.depth_m_f32", b.size(), *camera, 4, "float32 metres");
+      for (std::size_t i = 0; i < n; ++i) {
+        float z;
+        std::memcpy(&z, b.data() + 4 * i, 4);
+        if (std::isnan(z)) z = 0;  // no return
+        if (std::isinf(z) || z < 0)
+          return InvalidArgument("depth_image.depth_m_f32: pixel " + Pixel(i, camera->width_px) + " is " + Num(z) +
+                                 "; depths are metres >= 0 (0 or NaN = no return)");
+        depth->depth_m[i] = z;
+      }
+      return Status::Ok();
+    }
+    default:
+      return InvalidArgument("depth_image has no data: set depth_image.depth_mm_u16 or depth_image.depth_m_f32");
+  }
+}
+
+// Points of xyz_f32 (3 little-endian float32 each).
+Result<std::size_t> PointCount(const std::string& field, const std::string& bytes) {
+  if (bytes.empty()) return InvalidArgument(field + " is empty");
+  if (bytes.size() % 12 != 0)
+    return InvalidArgument(field + " has " + std::to_string(bytes.size()) +
+                           " bytes, not a multiple of 12 (3 float32 per point)");
+  return bytes.size() / 12;
+}
+
+Eigen::Vector3f PointAt(const std::string& bytes, std::size_t i) {
+  float xyz[3];
+  std::memcpy(xyz, bytes.data() + 12 * i, 12);
+  return {xyz[0], xyz[1], xyz[2]};
+}
+
+// An organised camera-frame cloud as a depth image (z per pixel).
+Status DecodeOrganisedCloud(const v1::RecognizeRequest& req, std::size_t max_pixels, PinholeCamera* camera,
+                            DepthImage* depth) {
+  const v1::PointCloud& c = req.cloud();
+  if (!c.frame().empty() && c.frame() != "camera")
+    return InvalidArgument("cloud.frame is '" + c.frame() +
+                           "'; Recognize needs the cloud in the camera frame of cloud_intrinsics ('camera')");
+  if (!req.has_cloud_intrinsics()) return InvalidArgument("cloud_intrinsics is missing (required with cloud)");
+  VANTAGE_RETURN_IF_ERROR(DecodeIntrinsics(req.cloud_intrinsics(), "cloud_intrinsics", max_pixels, camera));
+  if (c.width() != static_cast<std::uint32_t>(camera->width_px) ||
+      c.height() != static_cast<std::uint32_t>(camera->height_px))
+    return InvalidArgument("cloud is " + std::to_string(c.width()) + " x " + std::to_string(c.height()) +
+                           " but cloud_intrinsics is " + std::to_string(camera->width_px) + " x " +
+                           std::to_string(camera->height_px) + "; Recognize needs an organised cloud of the image size");
+  VANTAGE_ASSIGN_OR_RETURN(const std::size_t n, PointCount("cloud.xyz_f32", c.xyz_f32()));
+  if (n != static_cast<std::size_t>(camera->pixel_count()))
+    return InvalidArgument("cloud.xyz_f32 holds " + std::to_string(n) + " points but cloud.width x cloud.height = " +
+                           std::to_string(camera->pixel_count()));
+  depth->width_px = camera->width_px;
+  depth->height_px = camera->height_px;
+  depth->depth_m.assign(n, 0.0f);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f p = PointAt(c.xyz_f32(), i);
+    if (p.array().isInf().any())
+      return InvalidArgument("cloud.xyz_f32: point " + std::to_string(i) + " (pixel " + Pixel(i, camera->width_px) +
+                             ") is not finite; mark a missing point with NaN");
+    if (p.array().isNaN().any()) continue;  // a missing point
+    if (p.z() < 0)
+      return InvalidArgument("cloud.xyz_f32: point " + std::to_string(i) + " has z = " + Num(p.z()) +
+                             " m, behind the camera; camera-frame points have z >= 0 (0 or NaN = missing)");
+    depth->depth_m[i] = p.z();
+  }
+  return Status::Ok();
+}
+
+// Classify's cloud: organised (NaN = missing) or unorganised (all finite).
+Result<std::vector<Eigen::Vector3f>> DecodeObjectCloud(const v1::PointCloud& c) {
+  VANTAGE_ASSIGN_OR_RETURN(const std::size_t n, PointCount("cloud.xyz_f32", c.xyz_f32()));
+  const std::uint64_t wh = std::uint64_t{c.width()} * c.height();
+  const bool organised = c.height() > 1;
+  if ((c.width() != 0 || c.height() != 0) && wh != n)
+    return InvalidArgument("cloud.width x cloud.height = " + std::to_string(c.width()) + " x " +
+                           std::to_string(c.height()) + " = " + std::to_string(wh) + " but cloud.xyz_f32 holds " +
+                           std::to_string(n) + " points");
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f p = PointAt(c.xyz_f32(), i);
+    if (p.array().isInf().any()) return InvalidArgument("cloud.xyz_f32: point " + std::to_string(i) + " is infinite");
+    if (p.array().isNaN().any()) {
+      if (organised) continue;
+      return InvalidArgument("cloud.xyz_f32: point " + std::to_string(i) +
+                             " is NaN; an unorganised cloud (height <= 1) must hold finite points only");
+    }
+    points.push_back(p);
+  }
+  if (points.empty()) return InvalidArgument("cloud.xyz_f32 holds no finite point");
+  return points;
+}
+
+// model_filter -> a mask over the database's models (empty filter: all).
+Result<std::vector<bool>> DecodeFilter(const google::protobuf::RepeatedPtrField<std::string>& names,
+                                       const RecognitionDatabase& db) {
+  std::vector<bool> keep(db.models().size(), names.empty());
+  for (int i = 0; i < names.size(); ++i) {
+    const int m = db.ModelIndex(names[i]);
+    if (m < 0) {
+      std::string known;
+      for (const auto& r : db.models()) known += (known.empty() ? "" : ", ") + r.name;
+      return NotFound("model_filter[" + std::to_string(i) + "]: no model named '" + names[i] +
+                      "' in the database (known: " + known + ")");
+    }
+    keep[m] = true;
+  }
+  return keep;
+}
+
+// ---------------------------------------------------------------------------
+// core -> proto
+
+void SetVector(const Eigen::Vector3d& v, v1::Vector3* out) {
+  out->set_x(v.x());
+  out->set_y(v.y());
+  out->set_z(v.z());
+}
+
+void SetPose(const Pose3& X, const std::string& parent, const std::string& child, v1::Pose* out) {
+  out->set_parent_frame(parent);
+  out->set_child_frame(child);
+  SetVector(X.translation(), out->mutable_translation_m());
+  Quat q(X.linear());
+  q.normalize();
+  if (q.w() < 0) q.coeffs() = -q.coeffs();  // one of q, -q: w >= 0
+  auto* r = out->mutable_rotation();
+  r->set_w(q.w());
+  r->set_x(q.x());
+  r->set_y(q.y());
+  r->set_z(q.z());
+}
+
+void SetMatch(const RecognitionDatabase& db, const VpTemplateMatch& m, v1::TemplateMatch* out) {
+  const std::string& model = db.models()[m.model_index].name;
+  out->set_model(model);
+  out->set_view_index(m.view_index);
+  out->set_score(m.score);
+  SetPose(db.templates()[m.template_index].X_OT, "object/" + model,
+          "template/" + model + "/" + std::to_string(m.view_index), out->mutable_x_ot());
+}
+
+// Releases a worker slot on scope exit.
+class WorkerSlot {
+ public:
+  explicit WorkerSlot(std::counting_semaphore<>* s) : s_(s) {}
+  ~WorkerSlot() { s_->release(); }
+  WorkerSlot(const WorkerSlot&) = delete;
+  WorkerSlot& operator=(const WorkerSlot&) = delete;
+
+ private:
+  std::counting_semaphore<>* s_;
+};
+
+// Why a call should stop, if it should: the client's deadline or its cancellation.
+std::optional<Status> StopReason(grpc::ServerContext* context) {
+  const auto deadline = context->deadline();
+  if (deadline != std::chrono::system_clock::time_point::max() && std::chrono::system_clock::now() >= deadline)
+    return DeadlineExceeded("the client's deadline passed");
+  if (context->IsCancelled()) return Cancelled("the client cancelled the call");
+  return std::nullopt;
+}
+
+}  // namespace
+
+Status ServiceOptions::Validate() const {
+  if (max_message_bytes < 1024) return InvalidArgument("--max-message-mb must be > 0");
+  if (max_concurrent < 1) return InvalidArgument("--threads must be >= 1");
+  return Status::Ok();
+}
+
+RecognitionServiceImpl::RecognitionServiceImpl(const ServiceOptions& options, Metrics* metrics,
+                                               const LoadProgress* progress)
+    : options_(options), metrics_(metrics), progress_(progress), workers_(options.max_concurrent) {}
+
+void RecognitionServiceImpl::SetDatabase(std::shared_ptr<const LoadedDatabase> db) {
+  std::lock_guard lock(mutex_);
+  db_ = std::move(db);
+}
+
+bool RecognitionServiceImpl::ready() const { return Database() != nullptr; }
+
+std::shared_ptr<const LoadedDatabase> RecognitionServiceImpl::Database() const {
+  std::lock_guard lock(mutex_);
+  return db_;
+}
+
+grpc::Status RecognitionServiceImpl::Unavailable() const {
+  std::string what = "the recognition database is loading";
+  if (progress_ && progress_->training && progress_->total > 0)
+    what += " (training: " + std::to_string(100 * progress_->done / progress_->total) + "%)";
+  return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                      what + "; retry when the health service reports SERVING for vantage.v1.RecognitionService");
+}
+
+Status RecognitionServiceImpl::AcquireWorker(grpc::ServerContext* context) {
+  while (!workers_.try_acquire_for(std::chrono::milliseconds(20))) {
+    if (auto stop = StopReason(context))
+      return Status(stop->code(), stop->message() + " while the call waited for a free worker (--threads " +
+                                      std::to_string(options_.max_concurrent) + ")");
+  }
+  return Status::Ok();
+}
+
+grpc::Status RecognitionServiceImpl::Finish(const char* rpc, Clock::time_point t0, const grpc::Status& status) {
+  const double ms = MsSince(t0);
+  if (metrics_) metrics_->RecordRequest(rpc, status.error_code(), ms / 1000.0);
+  if (status.ok())
+    spdlog::debug("{} OK in {:.1f} ms", rpc, ms);
+  else
+    spdlog::info("{} {} in {:.1f} ms: {}", rpc, GrpcCodeName(status.error_code()), ms, status.error_message());
+  return status;
+}
+
+grpc::Status RecognitionServiceImpl::Recognize(grpc::ServerContext* context, const v1::RecognizeRequest* request,
+                                               v1::RecognizeResponse* response) {
+  const auto t0 = Clock::now();
+  if (metrics_) metrics_->AddInFlight(1);
+  struct Done {
+    Metrics* m;
+    ~Done() {
+      if (m) m->AddInFlight(-1);
+    }
+  } done{metrics_};
+  try {
+    const auto db = Database();
+    if (!db) return Finish("Recognize", t0, Unavailable());
+    const std::size_t max_pixels = options_.max_message_bytes / 2;  // the smallest encoding: 2 bytes per pixel
+
+    // Decode.
+    PinholeCamera camera;
+    DepthImage depth;
+    std::optional<Pose3> X_WC;
+    std::string world = "world";
+    Status st;
+    switch (request->input_case()) {
+      case v1::RecognizeRequest::kDepthImage:
+        st = DecodeDepthImage(request->depth_image(), max_pixels, &camera, &depth);
+        if (st.ok() && request->depth_image().has_x_wc()) {
+          X_WC.emplace();
+          st = DecodeCameraPose(request->depth_image().x_wc(), "depth_image.X_WC", &*X_WC, &world);
+        }
+        break;
+      case v1::RecognizeRequest::kCloud:
+        st = DecodeOrganisedCloud(*request, max_pixels, &camera, &depth);
+        if (st.ok() && request->cloud().has_x_wc()) {
+          X_WC.emplace();
+          st = DecodeCameraPose(request->cloud().x_wc(), "cloud.X_WC", &*X_WC, &world);
+        }
+        break;
+      default:
+        st = InvalidArgument("RecognizeRequest.input is empty: set depth_image or cloud");
+    }
+    if (!st.ok()) return Finish("Recognize", t0, ToGrpcStatus(st));
+    auto keep = DecodeFilter(request->model_filter(), *db->database);
+    if (!keep.ok()) return Finish("Recognize", t0, ToGrpcStatus(keep.status()));
+    const double decode_ms = MsSince(t0);
+
+    // Compute, stopping between stages when the client gives up.
+    const auto tq = Clock::now();
+    st = AcquireWorker(context);
+    if (!st.ok()) return Finish("Recognize", t0, ToGrpcStatus(st));
+    WorkerSlot slot(&workers_);
+    const double queue_ms = MsSince(tq);
+    std::optional<Status> stop_reason;
+    auto result = db->recognizer->Recognize(depth, camera, [&] {
+      stop_reason = StopReason(context);
+      return stop_reason.has_value();
+    });
+    if (!result.ok()) {
+      Status s = result.status();
+      if (s.code() == StatusCode::kCancelled && stop_reason) s = Status(stop_reason->code(), stop_reason->message() + "; " + s.message());
+      return Finish("Recognize", t0, ToGrpcStatus(s));
+    }
+
+    // Encode.
+    const RecognitionDatabase& rdb = *db->database;
+    std::map<std::string, int> instances;
+    for (const Detection& d : result->detections) {
+      if (!(*keep)[d.model_index]) continue;
+      v1::Detection* out = response->add_detections();
+      const std::string child = "object/" + d.model + "#" + std::to_string(instances[d.model]++);
+      out->set_model(d.model);
+      SetPose(d.X_CO, "camera", child, out->mutable_x_co());
+      if (X_WC) SetPose(*X_WC * d.X_CO, world, child, out->mutable_x_wo());
+      out->set_score(d.score);
+      out->set_support_fraction(d.support_fraction);
+      out->set_vp_tree_score(d.vp_tree_score);
+      out->set_cluster(d.cluster);
+      out->set_view_index(rdb.templates()[d.template_index].view_index);
+      out->set_icp_rmse_m(d.icp_rmse_m);
+    }
+    for (size_t ci = 0; ci < result->clusters.size(); ++ci) {
+      const ClusterRanking& c = result->clusters[ci];
+      v1::ClusterRanking* out = response->add_clusters();
+      out->set_cluster(static_cast<int>(ci));
+      SetVector(c.centroid_C.cast<double>(), out->mutable_centroid_c_m());
+      out->set_num_points(c.num_points);
+      out->set_num_features(c.num_features);
+      for (const VpTemplateMatch& m : c.ranking)
+        if ((*keep)[m.model_index]) SetMatch(rdb, m, out->add_ranking());
+    }
+    response->set_table_found(result->table_found);
+    const StageTimes& t = result->times;
+    v1::StageTimes* times = response->mutable_times();
+    times->set_queue_ms(queue_ms);
+    times->set_decode_ms(decode_ms);
+    times->set_segmentation_ms(t.segmentation_ms);
+    times->set_features_ms(t.features_ms);
+    times->set_vp_tree_ms(t.vp_tree_ms);
+    times->set_grouping_ms(t.grouping_ms);
+    times->set_icp_ms(t.icp_ms);
+    times->set_verification_ms(t.verification_ms);
+    times->set_total_ms(MsSince(t0));
+    response->set_database_id(db->id);
+    if (metrics_) metrics_->RecordStages(t);
+    spdlog::info("Recognize: {} detections, {} clusters, table {} in {:.1f} ms", response->detections_size(),
+                 response->clusters_size(), result->table_found ? "found" : "not found", times->total_ms());
+    return Finish("Recognize", t0, grpc::Status::OK);
+  } catch (const std::exception& e) {
+    return Finish("Recognize", t0, grpc::Status(grpc::StatusCode::INTERNAL, std::string("Recognize: ") + e.what()));
+  }
+}
+
+grpc::Status RecognitionServiceImpl::Classify(grpc::ServerContext* context, const v1::ClassifyRequest* request,
+                                              v1::ClassifyResponse* response) {
+  const auto t0 = Clock::now();
+  try {
+    const auto db = Database();
+    if (!db) return Finish("Classify", t0, Unavailable());
+    if (!request->has_cloud()) return Finish("Classify", t0, ToGrpcStatus(InvalidArgument("cloud is missing")));
+    auto points = DecodeObjectCloud(request->cloud());
+    if (!points.ok()) return Finish("Classify", t0, ToGrpcStatus(points.status()));
+    auto keep = DecodeFilter(request->model_filter(), *db->database);
+    if (!keep.ok()) return Finish("Classify", t0, ToGrpcStatus(keep.status()));
+    const RecognitionDatabase& rdb = *db->database;
+    const int n_templates = rdb.tree().num_templates();
+    const int top_k = std::min<int>(request->top_k() == 0 ? 10 : static_cast<int>(std::min<std::uint32_t>(request->top_k(), 1u << 30)), n_templates);
+    Status st = AcquireWorker(context);
+    if (!st.ok()) return Finish("Classify", t0, ToGrpcStatus(st));
+    WorkerSlot slot(&workers_);
+    // With a filter, rank everything and keep the best top_k of the kept models.
+    auto ranking = db->recognizer->Classify(*points, request->model_filter().empty() ? top_k : n_templates);
+    if (!ranking.ok()) return Finish("Classify", t0, ToGrpcStatus(ranking.status()));
+    if (auto stop = StopReason(context)) return Finish("Classify", t0, ToGrpcStatus(*stop));
+    for (const VpTemplateMatch& m : ranking->ranking) {
+      if (response->ranking_size() >= top_k) break;
+      if ((*keep)[m.model_index]) SetMatch(rdb, m, response->add_ranking());
+    }
+    response->set_num_points(ranking->num_points);
+    response->set_num_features(ranking->num_features);
+    SetVector(ranking->centroid_C.cast<double>(), response->mutable_centroid_m());
+    response->set_database_id(db->id);
+    response->set_total_ms(MsSince(t0));
+    return Finish("Classify", t0, grpc::Status::OK);
+  } catch (const std::exception& e) {
+    return Finish("Classify", t0, grpc::Status(grpc::StatusCode::INTERNAL, std::string("Classify: ") + e.what()));
+  }
+}
+
+grpc::Status RecognitionServiceImpl::ListModels(grpc::ServerContext*, const v1::ListModelsRequest*,
+                                                v1::ListModelsResponse* response) {
+  const auto t0 = Clock::now();
+  const auto db = Database();
+  if (!db) return Finish("ListModels", t0, Unavailable());
+  for (const ModelSummary& m : db->models) {
+    v1::ModelInfo* out = response->add_models();
+    out->set_name(m.name);
+    out->set_description(m.description);
+    SetVector(m.size_m, out->mutable_size_m());
+    out->set_mass_kg(m.mass_kg);
+    out->set_symmetric_about_z(m.symmetric_about_z);
+    out->set_triangle_count(static_cast<std::uint32_t>(m.triangle_count));
+  }
+  const auto& o = db->database->options();
+  response->set_database_id(db->id);
+  response->set_viewpoints_per_model(static_cast<std::uint32_t>(o.templates.num_viewpoints));
+  response->set_view_sphere_radius_m(o.templates.radius_m);
+  response->set_descriptor_kind(DescriptorKindName(o.features.kind));
+  response->set_num_templates(static_cast<std::uint32_t>(db->database->templates().size()));
+  return Finish("ListModels", t0, grpc::Status::OK);
+}
+
+}  // namespace vantage::server

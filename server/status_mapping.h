@@ -1,0 +1,15 @@
+#pragma once
+// The one place where core's StatusCode becomes a gRPC status code
+// (DESIGN.md §4): every server method returns ToGrpcStatus(core status).
+
+#include <grpcpp/support/status.h>
+
+#include "core/common/status.h"
+
+namespace vantage::server {
+
+grpc::StatusCode ToGrpcCode(StatusCode code);
+// The code mapped by ToGrpcCode and the message unchanged.
+grpc::Status ToGrpcStatus(const Status& status);
+
+}  // namespace vantage::server
