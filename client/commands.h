@@ -13,6 +13,7 @@ namespace vantage::cli {
 
 void AddObjectsCommands(CLI::App& app);
 void AddSceneCommands(CLI::App& app);  // scene generate, render, demo
+void AddRecognitionCommands(CLI::App& app);  // recognize, models (a server's API), train
 
 // Prints "vantage: <message>" and throws CLI::RuntimeError(exit code 1).
 [[noreturn]] void Fail(const Status& status);

@@ -1,4 +1,4 @@
-// vantage: command-line tool for Vantage (objects, scenes, rendering, demo).
+// vantage: command-line tool for Vantage (objects, scenes, rendering, demo, recognition).
 #include <spdlog/spdlog.h>
 
 #include <iostream>
@@ -25,11 +25,13 @@ const ObjectDatabase& SelectDatabase(const std::string& models_dir, double scale
 
 int main(int argc, char** argv) {
   CLI::App app{"vantage — active and interactive 3D object recognition.\n"
-               "Objects, tabletop scenes and depth rendering of the simulated world."};
+               "Objects, tabletop scenes and depth rendering of the simulated world; training and querying\n"
+               "a recognition server."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "vantage 0.1.0");
   vantage::cli::AddObjectsCommands(app);
   vantage::cli::AddSceneCommands(app);
+  vantage::cli::AddRecognitionCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
