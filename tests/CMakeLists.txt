@@ -2,3 +2,14 @@
 add_test(NAME cli_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:vantage> ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)
+
+# The recognition server and its C++ client library (loopback, OS-chosen ports).
+add_subdirectory(server)
+
+# The Python example client against a server, compared with the C++ CLI.
+if(VANTAGE_PYTHON_STUBS)
+  add_test(NAME python_client
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python/python_client_test.sh $<TARGET_FILE:vantage>
+                   $<TARGET_FILE:vantage-recognition> ${VANTAGE_PYTHON_STUBS} ${CMAKE_CURRENT_BINARY_DIR}/python_out)
+  set_tests_properties(python_client PROPERTIES TIMEOUT 600)
+endif()

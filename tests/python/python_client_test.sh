@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# End-to-end test of the recognition clients: `vantage train` builds a small
+# database, vantage-recognition serves it on 127.0.0.1 (OS-chosen port), and
+# the C++ CLI (`vantage recognize`, `vantage models`) and the Python example
+# client (tests/python/recognize_client.py on /usr/bin/python3) must get the
+# same detections for the same depth image. The server is stopped by this
+# script (SIGTERM; `timeout` kills it if the script dies).
+#
+# Usage: python_client_test.sh VANTAGE VANTAGE_RECOGNITION PYTHON_STUBS_DIR OUTDIR
+set -u
+V="$1"
+SERVER="$2"
+STUBS="$3"
+OUT="$4"
+HERE="$(cd "$(dirname "$0")" && pwd)"
+PY=/usr/bin/python3
+rm -rf "$OUT" && mkdir -p "$OUT/models"
+pass=0
+fail=0
+check() {  # check NAME COMMAND... : the command must succeed
+  local name="$1"; shift
+  if "$@" >"$OUT/last.log" 2>&1; then pass=$((pass + 1)); echo "ok   $name"
+  else fail=$((fail + 1)); echo "FAIL $name"; sed 's/^/     /' "$OUT/last.log"; fi
+}
+check_fails_with() {  # check_fails_with NAME TEXT COMMAND... : must exit non-zero and print TEXT
+  local name="$1" text="$2"; shift 2
+  if "$@" >"$OUT/last.log" 2>&1; then fail=$((fail + 1)); echo "FAIL $name (succeeded)"
+  elif grep -qF -- "$text" "$OUT/last.log"; then pass=$((pass + 1)); echo "ok   $name"
+  else fail=$((fail + 1)); echo "FAIL $name (no '$text' in output)"; sed 's/^/     /' "$OUT/last.log"; fi
+}
+finish() {
+  echo
+  echo "python client: $pass passed, $fail failed"
+  [ "$fail" -eq 0 ]
+  exit $?
+}
+
+for m in cups gastank watercan; do
+  check "export $m" "$V" objects export "$m" --out "$OUT/models/$m.ply"
+done
+check "vantage train" bash -c "'$V' train --models '$OUT/models' --out '$OUT/db.vdb' --viewpoints 32 --threads 2 > '$OUT/train.log' && grep -q '100%' '$OUT/train.log' && grep -q '96 templates' '$OUT/train.log'"
+check "scene generate" "$V" scene generate --seed 101 --objects 2 --candidates cups gastank --target watercan \
+  --models "$OUT/models" --out "$OUT/scene.json"
+check "render" "$V" render --scene "$OUT/scene.json" --out "$OUT/view" --azimuth-deg 197 --elevation-deg 34 \
+  --distance 1.0 --look-at 0 0 0.1
+
+# The server, on a port the OS picks; killed by `timeout` at the latest.
+timeout -s TERM 600 "$SERVER" --listen 127.0.0.1:0 --metrics-listen "" --models "$OUT/models" \
+  --database "$OUT/db.vdb" --cache-dir "" --port-file "$OUT/port.json" >"$OUT/server.log" 2>&1 &
+SERVER_PID=$!
+trap 'kill -TERM $SERVER_PID 2>/dev/null' EXIT
+for _ in $(seq 300); do [ -s "$OUT/port.json" ] && break; sleep 0.1; done
+if [ ! -s "$OUT/port.json" ]; then
+  fail=$((fail + 1)); echo "FAIL the server did not start"; sed 's/^/     /' "$OUT/server.log"; finish
+fi
+ADDR=$($PY -c "import json; print(json.load(open('$OUT/port.json'))['address'])")
+echo "     server at $ADDR"
+
+check "vantage models" bash -c "'$V' models --server '$ADDR' --wait-s 120 > '$OUT/models.txt' && grep -q '^3 models, 96 templates' '$OUT/models.txt' && grep -q '^watercan ' '$OUT/models.txt'"
+check "vantage recognize (C++ client)" "$V" recognize --server "$ADDR" "$OUT/view_depth.png" \
+  --camera-json "$OUT/view_camera.json" --json "$OUT/cpp.json" --out "$OUT/detections.png" --models "$OUT/models"
+check "detections picture" test -s "$OUT/detections.png"
+check "python client" "$PY" "$HERE/recognize_client.py" --stubs "$STUBS" --server "$ADDR" "$OUT/view_depth.png" \
+  --camera-json "$OUT/view_camera.json" --json "$OUT/py.json" --wait-s 30
+check "same detections from C++ and Python, watercan found at its pose" "$PY" - "$OUT/cpp.json" "$OUT/py.json" <<'EOF'
+import json, math, sys
+cpp, py = (json.load(open(p)) for p in sys.argv[1:3])
+assert cpp["database_id"] == py["database_id"] != "", (cpp["database_id"], py["database_id"])
+assert cpp["detections"] == py["detections"], "the detections differ"
+assert cpp["clusters"] == py["clusters"], "the cluster rankings differ"
+cans = [d for d in py["detections"] if d["model"] == "watercan"]
+assert cans, "no watercan detected"
+t = cans[0]["X_WO"]["translation_m"]  # the scene puts the watercan at the world origin, yaw 0
+assert math.hypot(t["x"], t["y"]) < 0.02, t
+print(len(py["detections"]), "identical detections")
+EOF
+check "organised .pcd cloud finds the watercan" bash -c "'$V' recognize --server '$ADDR' '$OUT/view_cloud.pcd' --camera-json '$OUT/view_camera.json' | grep -q '] watercan '"
+check "unorganised .ply cloud finds the watercan" bash -c "'$V' recognize --server '$ADDR' '$OUT/view_cloud.ply' --camera-json '$OUT/view_camera.json' | grep -q '] watercan '"
+check_fails_with "unknown model from the CLI" "NOT_FOUND: model_filter[0]" "$V" recognize --server "$ADDR" \
+  "$OUT/view_depth.png" --only teapot
+check_fails_with "unknown model from Python" "NOT_FOUND: model_filter[0]" "$PY" "$HERE/recognize_client.py" \
+  --stubs "$STUBS" --server "$ADDR" "$OUT/view_depth.png" --only teapot
+check_fails_with "no server there" "UNAVAILABLE" "$V" models --server 127.0.0.1:1 --timeout-s 5
+
+kill -TERM $SERVER_PID
+code=0
+wait $SERVER_PID || code=$?
+trap - EXIT
+check "server stops on SIGTERM with exit code 0 (got $code)" test "$code" -eq 0
+check "server log says SERVING and stopped" bash -c "grep -q 'SERVING: 3 models' '$OUT/server.log' && grep -q 'stopped$' '$OUT/server.log'"
+finish

@@ -1,0 +1,10 @@
+# Integration test of vantage-recognition: the server binary as a subprocess
+# on loopback, driven through the C++ client library. One ctest test (the
+# cases share one server and run in order).
+add_executable(recognition_server_test recognition_server_test.cpp)
+target_link_libraries(recognition_server_test PRIVATE vantage_recognition_client vantage_sim nlohmann_json::nlohmann_json
+                      GTest::gtest GTest::gtest_main)
+add_dependencies(recognition_server_test vantage-recognition)
+add_test(NAME recognition_server COMMAND recognition_server_test)
+set_tests_properties(recognition_server PROPERTIES TIMEOUT 900
+                     ENVIRONMENT "VANTAGE_RECOGNITION_SERVER=$<TARGET_FILE:vantage-recognition>")
