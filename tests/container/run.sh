@@ -66,6 +66,9 @@ if $engine run --rm --network host -v "$out:/out" vantage:test demo --out /out/d
   pass=$((pass + 1)); log "ok   runtime image runs the demo and writes pictures"
 else fail=$((fail + 1)); log "FAIL runtime image: demo"; fi
 rm -rf "$out"
+if $engine run --rm --network host --entrypoint vantage-recognition vantage:test --help | grep -q -- '--listen'; then
+  pass=$((pass + 1)); log "ok   runtime image has the recognition server"
+else fail=$((fail + 1)); log "FAIL runtime image: vantage-recognition --help"; fi
 log "runtime image size: $($engine image inspect vantage:test --format '{{.Size}}' | awk '{printf "%.0f MB", $1/1e6}')"
 echo "container: $pass passed, $fail failed"
 log "done in $(( $(date +%s) - start )) s"

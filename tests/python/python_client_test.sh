@@ -80,6 +80,15 @@ check_fails_with "unknown model from the CLI" "NOT_FOUND: model_filter[0]" "$V" 
   "$OUT/view_depth.png" --only teapot
 check_fails_with "unknown model from Python" "NOT_FOUND: model_filter[0]" "$PY" "$HERE/recognize_client.py" \
   --stubs "$STUBS" --server "$ADDR" "$OUT/view_depth.png" --only teapot
+check "server reflection lists the service" bash -c "$PY -m grpc_tools.protoc -I/usr/share/grpc-proto/grpc/reflection/v1alpha --python_out='$OUT' --grpc_python_out='$OUT' /usr/share/grpc-proto/grpc/reflection/v1alpha/reflection.proto && $PY - '$OUT' '$ADDR' <<'EOF'
+import sys
+sys.path.insert(0, sys.argv[1])
+import grpc, reflection_pb2 as r, reflection_pb2_grpc as g
+stub = g.ServerReflectionStub(grpc.insecure_channel(sys.argv[2]))
+answers = stub.ServerReflectionInfo(iter([r.ServerReflectionRequest(list_services='')]), timeout=10)
+names = [s.name for a in answers for s in a.list_services_response.service]
+assert 'vantage.v1.RecognitionService' in names and 'grpc.health.v1.Health' in names, names
+EOF"
 check_fails_with "no server there" "UNAVAILABLE" "$V" models --server 127.0.0.1:1 --timeout-s 5
 
 kill -TERM $SERVER_PID
