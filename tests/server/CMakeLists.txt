@@ -8,3 +8,5 @@ add_dependencies(recognition_server_test vantage-recognition)
 add_test(NAME recognition_server COMMAND recognition_server_test)
 set_tests_properties(recognition_server PROPERTIES TIMEOUT 900
                      ENVIRONMENT "VANTAGE_RECOGNITION_SERVER=$<TARGET_FILE:vantage-recognition>")
+
+vantage_test(status_mapping_test SOURCES status_mapping_test.cpp LIBS vantage_recognition_service)
