@@ -1,6 +1,6 @@
 #include "client/recognition_client.h"
 
-#include <cstring>
+#include <algorithm>
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"

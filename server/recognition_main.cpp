@@ -75,13 +75,13 @@ int Run(const Flags& flags) {
   spdlog::set_level(spdlog::level::from_str(flags.log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [vantage-recognition] %v");
 
-  ServiceOptions so;
-  so.max_message_bytes = static_cast<std::size_t>(flags.max_message_mb) << 20;
-  so.max_concurrent = flags.threads;
   if (flags.max_message_mb < 1 || flags.max_message_mb > 2047) {
     spdlog::error("--max-message-mb must be in 1..2047 (got {})", flags.max_message_mb);
     return 2;
   }
+  ServiceOptions so;
+  so.max_message_bytes = static_cast<std::size_t>(flags.max_message_mb) << 20;
+  so.max_concurrent = flags.threads;
   if (Status st = so.Validate(); !st.ok()) {
     spdlog::error("{}", st.message());
     return 2;
