@@ -69,6 +69,35 @@ rm -rf "$out"
 if $engine run --rm --network host --entrypoint vantage-recognition vantage:test --help | grep -q -- '--listen'; then
   pass=$((pass + 1)); log "ok   runtime image has the recognition server"
 else fail=$((fail + 1)); log "FAIL runtime image: vantage-recognition --help"; fi
+# The server in the container, the CLI of this checkout outside it: a small
+# database (3 models, 24 views) trains in the container, then a rendered scene
+# is sent over loopback and the target must come back.
+cli="${VANTAGE_BUILD_DIR:-build}/client/vantage"
+if [ -x "$cli" ]; then
+  work=$(mktemp -d)
+  mkdir -p "$work/models"
+  for m in watercan gastank cups; do "$cli" objects export "$m" --out "$work/models/$m.ply" >/dev/null; done
+  "$cli" scene generate --seed 4 --objects 2 --candidates gastank cups --target watercan --models "$work/models" \
+    --out "$work/scene.json" >/dev/null
+  "$cli" render --scene "$work/scene.json" --models "$work/models" --out "$work/view" --azimuth-deg 200 \
+    --elevation-deg 35 --distance 1.0 >/dev/null
+  port=$(( 52000 + RANDOM % 1000 ))
+  name="vantage-ctest-$$"
+  $engine run -d --rm --name "$name" --network host -v "$work/models:/models:ro" --entrypoint vantage-recognition \
+    vantage:test --listen "127.0.0.1:$port" --metrics-listen "" --models /models --viewpoints 24 >/dev/null
+  if "$cli" recognize --server "127.0.0.1:$port" --wait-s 240 --camera-json "$work/view_camera.json" \
+       --models "$work/models" "$work/view_depth.png" > "$work/detections.txt" 2>&1 \
+     && grep -q watercan "$work/detections.txt"; then
+    pass=$((pass + 1)); log "ok   server in the container finds the watercan for the CLI outside it"
+  else
+    fail=$((fail + 1)); log "FAIL server in the container: no watercan"; sed 's/^/    /' "$work/detections.txt"
+    $engine logs "$name" 2>&1 | tail -20
+  fi
+  $engine stop -t 5 "$name" >/dev/null 2>&1 || true
+  rm -rf "$work"
+else
+  log "skipping the server round trip: build $cli first"
+fi
 log "runtime image size: $($engine image inspect vantage:test --format '{{.Size}}' | awk '{printf "%.0f MB", $1/1e6}')"
 echo "container: $pass passed, $fail failed"
 log "done in $(( $(date +%s) - start )) s"
