@@ -6,7 +6,7 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
-# No -march=native anywhere: Debian's PCL and Eigen-using libraries are built for
+# No architecture flags (-march, AVX) anywhere: Debian's PCL and Eigen-using libraries are built for
 # generic x86-64, and mixing AVX-compiled Eigen code with them corrupts memory
 # (../shared/notes/dependencies.md). Embree dispatches its own ISA at run time.
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)

@@ -158,26 +158,12 @@ std::vector<Vec2> SmoothProfile(const std::vector<Vec2>& zr, int n) {
   return out;
 }
 
-// Centroid of the enclosed volume (overlapping parts count twice, as in the
-// physics, which puts the centre of mass there).
-Vec3 VolumeCentroid(const TriangleMesh& m) {
-  double six_v = 0;
-  Vec3 sum = Vec3::Zero();
-  for (const auto& f : m.triangles) {
-    const Vec3 a = m.vertices_m[f[0]].cast<double>(), b = m.vertices_m[f[1]].cast<double>(),
-               c = m.vertices_m[f[2]].cast<double>();
-    const double v = a.dot(b.cross(c));
-    six_v += v;
-    sum += v * (a + b + c);
-  }
-  return sum / (4.0 * six_v);
-}
 
 // For a long object built lying along x: tilts it about y onto the edge of
 // the lower convex hull of its (x, z) silhouette under the centre of mass, so
 // it rests where it would settle (e.g. on a broom head and the handle's end).
 void RestAlongX(TriangleMesh& m) {
-  const double com_x = VolumeCentroid(m).x();
+  const double com_x = m.VolumeCentroid().x();
   std::vector<Vec2> pts;
   pts.reserve(m.vertices_m.size());
   for (const auto& v : m.vertices_m) pts.emplace_back(v.x(), v.z());

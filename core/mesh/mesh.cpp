@@ -88,6 +88,22 @@ void TriangleMesh::Scale(double factor) {
     for (auto& v : piece) v *= s;
 }
 
+Eigen::Vector3d TriangleMesh::VolumeCentroid() const {
+  double six_v = 0;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& f : triangles) {
+    const Eigen::Vector3d a = vertices_m[f[0]].cast<double>(), b = vertices_m[f[1]].cast<double>(),
+                          c = vertices_m[f[2]].cast<double>();
+    const double v = a.dot(b.cross(c));
+    six_v += v;
+    sum += v * (a + b + c);
+  }
+  if (std::abs(six_v) > 1e-12) return sum / (4.0 * six_v);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& v : vertices_m) mean += v.cast<double>();
+  return vertices_m.empty() ? mean : Eigen::Vector3d(mean / static_cast<double>(vertices_m.size()));
+}
+
 Eigen::Vector3d TriangleMesh::SurfaceCentroid() const {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   double area = 0;

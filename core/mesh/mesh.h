@@ -44,6 +44,10 @@ struct TriangleMesh {
   void Append(const TriangleMesh& other, const Pose3& X_thisOther);
   void Transform(const Pose3& X_newOld);
   void Scale(double factor);
+  // Centroid of the enclosed solid (divergence theorem; overlapping closed
+  // parts count twice, as in the physics); the vertex mean when the mesh
+  // encloses no volume.
+  Eigen::Vector3d VolumeCentroid() const;
   // Centroid of the surface (area-weighted), metres.
   Eigen::Vector3d SurfaceCentroid() const;
   // Each triangle split into four at its edge midpoints, `levels` times

@@ -34,24 +34,6 @@ Pose3 FromBt(const btTransform& t) {
   return MakePose(R, Vec3(p.x(), p.y(), p.z()));
 }
 
-// Centroid of the solid enclosed by a closed mesh (divergence theorem); the
-// vertex mean when the mesh encloses no volume.
-Vec3 VolumeCentroid(const TriangleMesh& mesh) {
-  double six_v = 0;
-  Vec3 sum = Vec3::Zero();
-  for (const auto& f : mesh.triangles) {
-    const Vec3 a = mesh.vertices_m[f[0]].cast<double>(), b = mesh.vertices_m[f[1]].cast<double>(),
-               c = mesh.vertices_m[f[2]].cast<double>();
-    const double v = a.dot(b.cross(c));
-    six_v += v;
-    sum += v * (a + b + c);
-  }
-  if (std::abs(six_v) > 1e-12) return sum / (4.0 * six_v);
-  Vec3 mean = Vec3::Zero();
-  for (const auto& v : mesh.vertices_m) mean += v.cast<double>();
-  return mesh.vertices_m.empty() ? mean : Vec3(mean / mesh.vertices_m.size());
-}
-
 struct Body {
   std::unique_ptr<btRigidBody> rigid;
   std::unique_ptr<btMotionState> motion;
@@ -89,7 +71,7 @@ struct PhysicsWorld::Impl {
     auto it = shapes.find(model.name);
     if (it != shapes.end()) return it->second;
     ModelShape s;
-    s.com_O = VolumeCentroid(model.mesh);
+    s.com_O = model.mesh.VolumeCentroid();
     s.compound = std::make_unique<btCompoundShape>();
     auto add_piece = [&](const std::vector<Eigen::Vector3f>& pts) {
       auto hull = std::make_unique<btConvexHullShape>();

@@ -65,6 +65,15 @@ TEST(TriangleMesh, AppendTransformsAndKeepsClosedness) {
   EXPECT_EQ(a.convex_pieces_m.size(), 2u);
 }
 
+TEST(TriangleMesh, VolumeCentroidOfAnOffsetBoxAndACone) {
+  TriangleMesh box = mesh::Box({0.2, 0.4, 0.1});
+  box.Transform(MakePose(Mat3::Identity(), Vec3(1, -2, 3)));
+  EXPECT_LT((box.VolumeCentroid() - Vec3(1, -2, 3)).norm(), 1e-6);
+  // A solid cone's centroid is a quarter of its height above the base.
+  const TriangleMesh cone = mesh::Frustum(0.1, 0.0, 0.4, 128);
+  EXPECT_NEAR(cone.VolumeCentroid().z(), 0.1, 1e-4);
+}
+
 TEST(TriangleMesh, SubdividedStaysClosedWithFourTimesTheTriangles) {
   const TriangleMesh m = mesh::Sphere(0.1, 8, 16);
   const TriangleMesh s = m.Subdivided(2);
