@@ -1,4 +1,5 @@
 #pragma once
+#include "proto/grpc_code_name.h"
 // Prometheus metrics of the recognition server (prometheus-cpp), served over
 // HTTP at /metrics by an Exposer when a metrics address is given:
 //   vantage_recognition_requests_total{rpc, code}            counter
@@ -52,7 +53,5 @@ class Metrics {
   std::unique_ptr<prometheus::Exposer> exposer_;
 };
 
-// "OK", "INVALID_ARGUMENT", ... (the names gRPC uses in its docs).
-const char* GrpcCodeName(grpc::StatusCode code);
 
 }  // namespace vantage::server
