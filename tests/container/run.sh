@@ -41,7 +41,7 @@ if [ "$engine" = podman ]; then
   base_arg=(--build-arg "BASE_IMAGE=$base")
 fi
 
-ccache_dir="${VANTAGE_CCACHE_DIR:-$HOME/.cache/vantage-container-ccache}"
+ccache_dir="${VANTAGE_CCACHE_DIR:-${HOME:-/root}/.cache/vantage-container-ccache}"
 mkdir -p "$ccache_dir"
 build_opts=(--network host "${base_arg[@]}")
 [ "$engine" = podman ] && build_opts+=(-v "$ccache_dir:/ccache")
