@@ -5,19 +5,7 @@ set -u
 V="$1"
 OUT="$2"
 rm -rf "$OUT" && mkdir -p "$OUT"
-pass=0
-fail=0
-check() {  # check NAME COMMAND... : the command must succeed
-  local name="$1"; shift
-  if "$@" >"$OUT/last.log" 2>&1; then pass=$((pass + 1)); echo "ok   $name"
-  else fail=$((fail + 1)); echo "FAIL $name"; sed 's/^/     /' "$OUT/last.log"; fi
-}
-check_fails_with() {  # check_fails_with NAME TEXT COMMAND... : must exit non-zero and print TEXT
-  local name="$1" text="$2"; shift 2
-  if "$@" >"$OUT/last.log" 2>&1; then fail=$((fail + 1)); echo "FAIL $name (succeeded)"
-  elif grep -qF -- "$text" "$OUT/last.log"; then pass=$((pass + 1)); echo "ok   $name"
-  else fail=$((fail + 1)); echo "FAIL $name (no '$text' in output)"; sed 's/^/     /' "$OUT/last.log"; fi
-}
+source "$(dirname "$0")/../lib/checks.sh"
 is_png16_grey() { [ "$(od -An -tx1 -j24 -N2 "$1" | tr -d ' ')" = "1000" ]; }   # bit depth 16, colour type 0
 is_png_rgb() { [ "$(od -An -tx1 -j24 -N2 "$1" | tr -d ' ')" = "0802" ]; }
 

@@ -15,19 +15,7 @@ OUT="$4"
 HERE="$(cd "$(dirname "$0")" && pwd)"
 PY=/usr/bin/python3
 rm -rf "$OUT" && mkdir -p "$OUT/models"
-pass=0
-fail=0
-check() {  # check NAME COMMAND... : the command must succeed
-  local name="$1"; shift
-  if "$@" >"$OUT/last.log" 2>&1; then pass=$((pass + 1)); echo "ok   $name"
-  else fail=$((fail + 1)); echo "FAIL $name"; sed 's/^/     /' "$OUT/last.log"; fi
-}
-check_fails_with() {  # check_fails_with NAME TEXT COMMAND... : must exit non-zero and print TEXT
-  local name="$1" text="$2"; shift 2
-  if "$@" >"$OUT/last.log" 2>&1; then fail=$((fail + 1)); echo "FAIL $name (succeeded)"
-  elif grep -qF -- "$text" "$OUT/last.log"; then pass=$((pass + 1)); echo "ok   $name"
-  else fail=$((fail + 1)); echo "FAIL $name (no '$text' in output)"; sed 's/^/     /' "$OUT/last.log"; fi
-}
+source "$HERE/../lib/checks.sh"
 finish() {
   echo
   echo "python client: $pass passed, $fail failed"
