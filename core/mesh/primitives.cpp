@@ -16,6 +16,17 @@ void AddQuad(TriangleMesh& m, int a, int b, int c, int d) {
 
 void HullPieceFromVertices(TriangleMesh& m) { m.convex_pieces_m = {m.vertices_m}; }
 
+// One convex physics piece per segment of a swept tube: the vertices of two
+// consecutive rings (vertex indices into m).
+void AddSegmentPieces(TriangleMesh& m, const std::vector<std::vector<int>>& rings) {
+  for (size_t i = 0; i + 1 < rings.size(); ++i) {
+    std::vector<Eigen::Vector3f> piece;
+    for (size_t k : {i, i + 1})
+      for (int idx : rings[k]) piece.push_back(m.vertices_m[idx]);
+    m.convex_pieces_m.push_back(std::move(piece));
+  }
+}
+
 }  // namespace
 
 void OrientOutward(TriangleMesh& mesh) {
@@ -137,12 +148,7 @@ TriangleMesh Tube(const std::vector<Eigen::Vector3d>& path, double radius, int s
     }
   }
   OrientOutward(m);
-  for (int i = 0; i + 1 < n; ++i) {
-    std::vector<Eigen::Vector3f> piece;
-    for (int idx : ring[i]) piece.push_back(m.vertices_m[idx]);
-    for (int idx : ring[i + 1]) piece.push_back(m.vertices_m[idx]);
-    m.convex_pieces_m.push_back(std::move(piece));
-  }
+  AddSegmentPieces(m, ring);
   return m;
 }
 
@@ -224,12 +230,7 @@ TriangleMesh HollowTube(const std::vector<Eigen::Vector3d>& path, double outer_r
     AddQuad(m, outer[n - 1][s], outer[n - 1][t], inner[n - 1][t], inner[n - 1][s]);
   }
   OrientOutward(m);
-  for (int i = 0; i + 1 < n; ++i) {
-    std::vector<Eigen::Vector3f> piece;
-    for (int idx : outer[i]) piece.push_back(m.vertices_m[idx]);
-    for (int idx : outer[i + 1]) piece.push_back(m.vertices_m[idx]);
-    m.convex_pieces_m.push_back(std::move(piece));
-  }
+  AddSegmentPieces(m, outer);
   return m;
 }
 
