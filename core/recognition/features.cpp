@@ -61,6 +61,22 @@ void CopyDescriptors(const pcl::PointCloud<Descriptor>& in, const pcl::PointClou
   }
 }
 
+// Runs a PCL descriptor estimator on the keypoints with the whole cloud as
+// its support surface and keeps the finite, non-zero descriptors.
+template <typename Descriptor, int kDim, typename Estimator, typename Get>
+void Describe(Estimator& estimator, const pcl::PointCloud<pcl::PointXYZ>::Ptr& keypoints,
+              const pcl::PointCloud<pcl::PointXYZ>::Ptr& surface, const pcl::PointCloud<pcl::Normal>::Ptr& normals,
+              const pcl::search::KdTree<pcl::PointXYZ>::Ptr& tree, double radius_m, Get get, Features& out) {
+  estimator.setInputCloud(keypoints);
+  estimator.setSearchSurface(surface);
+  estimator.setInputNormals(normals);
+  estimator.setSearchMethod(tree);
+  estimator.setRadiusSearch(radius_m);
+  pcl::PointCloud<Descriptor> desc;
+  estimator.compute(desc);
+  CopyDescriptors<Descriptor, kDim>(desc, *keypoints, get, out);
+}
+
 }  // namespace
 
 Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, const FeatureOptions& opt) {
@@ -118,25 +134,12 @@ Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, con
 
   if (opt.kind == DescriptorKind::kShot) {
     pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> shot(opt.num_threads);
-    shot.setInputCloud(keypoints);
-    shot.setSearchSurface(cloud);
-    shot.setInputNormals(normals);
-    shot.setSearchMethod(tree);
-    shot.setRadiusSearch(opt.descriptor_radius_m);
-    pcl::PointCloud<pcl::SHOT352> desc;
-    shot.compute(desc);
-    CopyDescriptors<pcl::SHOT352, 352>(desc, *keypoints, [](const pcl::SHOT352& d) { return d.descriptor; }, out);
+    Describe<pcl::SHOT352, 352>(shot, keypoints, cloud, normals, tree, opt.descriptor_radius_m,
+                                [](const pcl::SHOT352& d) { return d.descriptor; }, out);
   } else {
     pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> fpfh(opt.num_threads);
-    fpfh.setInputCloud(keypoints);
-    fpfh.setSearchSurface(cloud);
-    fpfh.setInputNormals(normals);
-    fpfh.setSearchMethod(tree);
-    fpfh.setRadiusSearch(opt.descriptor_radius_m);
-    pcl::PointCloud<pcl::FPFHSignature33> desc;
-    fpfh.compute(desc);
-    CopyDescriptors<pcl::FPFHSignature33, 33>(desc, *keypoints, [](const pcl::FPFHSignature33& d) { return d.histogram; },
-                                              out);
+    Describe<pcl::FPFHSignature33, 33>(fpfh, keypoints, cloud, normals, tree, opt.descriptor_radius_m,
+                                       [](const pcl::FPFHSignature33& d) { return d.histogram; }, out);
   }
   return out;
 }
