@@ -162,19 +162,7 @@ TriangleMesh ArcTube(double arc_radius, double tube_radius, double a0, double a1
 }
 
 TriangleMesh Prism(const std::vector<Eigen::Vector2d>& polygon, double height) {
-  TriangleMesh m;
-  const int n = static_cast<int>(polygon.size());
-  if (n < 3) return m;
-  for (double z : {0.0, height})
-    for (const auto& p : polygon) m.vertices_m.emplace_back(p.x(), p.y(), z);
-  for (int i = 1; i + 1 < n; ++i) {
-    m.triangles.emplace_back(0, i + 1, i);          // bottom, facing -z
-    m.triangles.emplace_back(n, n + i, n + i + 1);  // top, facing +z
-  }
-  for (int i = 0; i < n; ++i) AddQuad(m, i, (i + 1) % n, n + (i + 1) % n, n + i);
-  OrientOutward(m);
-  HullPieceFromVertices(m);
-  return m;
+  return Loft(polygon, polygon, height);  // a loft whose top equals its bottom
 }
 
 TriangleMesh Loft(const std::vector<Eigen::Vector2d>& bottom, const std::vector<Eigen::Vector2d>& top, double height) {
