@@ -13,7 +13,7 @@ add_library(vantage_mesh mesh/mesh.cpp mesh/primitives.cpp mesh/object_database.
                          mesh/mesh_io.cpp)
 target_link_libraries(vantage_mesh PUBLIC vantage_geometry PRIVATE assimp::assimp)
 
-add_library(vantage_render render/depth_image.cpp render/renderer.cpp render/noise.cpp render/image_io.cpp)
+add_library(vantage_render render/depth_image.cpp render/renderer.cpp render/noise.cpp render/image_io.cpp render/draw.cpp)
 target_link_libraries(vantage_render PUBLIC vantage_mesh PRIVATE embree PNG::PNG)
 
 add_library(vantage_sim sim/scene.cpp sim/physics_world.cpp sim/scene_generator.cpp sim/scene_renderer.cpp)
