@@ -11,7 +11,7 @@ BUILD_PKGS=(
   libeigen3-dev libembree-dev libbullet-dev libassimp-dev libpng-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   protobuf-compiler libprotobuf-dev libgrpc++-dev protobuf-compiler-grpc grpc-proto prometheus-cpp-dev
-  python3 python3-grpcio python3-grpc-tools python3-protobuf python3-matplotlib
+  python3 python3-grpcio python3-grpc-tools python3-protobuf python3-matplotlib python3-yaml
   libpcl-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -3,6 +3,11 @@ add_test(NAME cli_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:vantage> ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)
 
+# deploy/: every YAML and JSON file parses and agrees with the server sources
+# (ports, metric names); static, no network.
+add_test(NAME deploy_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deploy.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_files PROPERTIES TIMEOUT 60)
+
 # The recognition server and its C++ client library (loopback, OS-chosen ports).
 add_subdirectory(server)
 
