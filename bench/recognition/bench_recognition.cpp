@@ -23,6 +23,7 @@
 #include <random>
 #include <thread>
 
+#include "bench_databases.h"
 #include "bench_util.h"
 #include "core/common/random.h"
 #include "core/recognition/recognizer.h"
@@ -41,42 +42,11 @@ std::string Arg(int argc, char** argv, const char* name, const std::string& fall
   return fallback;
 }
 
-// The 21 training classes of the dissertation (the impact wrench is not one).
-ObjectDatabase DissertationClasses(int count = 21) {
-  ObjectDatabase db;
-  for (const auto& m : ObjectDatabase::Builtin().models())
-    if (m.name != "impactwrench" && db.size() < count) (void)db.Add(m);
-  return db;
-}
-
 // Database options of this run (--smoothing M sets the surface smoothing radius).
 RecognitionDatabaseOptions g_db_options;
 
 std::shared_ptr<const RecognitionDatabase> LoadOrBuild(const ObjectDatabase& objects, const std::string& cache_dir) {
-  char smoothing[32];
-  std::snprintf(smoothing, sizeof smoothing, "_s%.4f", g_db_options.features.smoothing_radius_m);
-  std::string key = "recog_" + std::to_string(objects.size()) + "models" + smoothing + "_v" +
-                    std::to_string(RecognitionDatabase::kFormatVersion);
-  const std::string path = cache_dir + "/" + key + ".db";
-  if (auto db = RecognitionDatabase::Load(path); db.ok() && db->models().size() == static_cast<size_t>(objects.size())) {
-    std::printf("loaded %s\n", path.c_str());
-    return std::make_shared<const RecognitionDatabase>(std::move(db).value());
-  }
-  std::printf("training a database of %d models (48 views each)...\n", objects.size());
-  const double t0 = bench::NowSeconds();
-  int last = -1;
-  auto db = RecognitionDatabase::Build(objects, g_db_options, [&](int done, int total) {
-    const int pct = 100 * done / total;
-    if (pct / 10 != last / 10) std::printf("  %3d%%\n", pct), std::fflush(stdout), last = pct;
-  });
-  if (!db.ok()) {
-    std::fprintf(stderr, "bench_recognition: %s\n", db.status().ToString().c_str());
-    std::exit(1);
-  }
-  std::printf("trained in %.1f s\n", bench::NowSeconds() - t0);
-  std::filesystem::create_directories(cache_dir);
-  (void)db->Save(path);
-  return std::make_shared<const RecognitionDatabase>(std::move(db).value());
+  return bench::LoadOrBuildRecognitionDatabase(objects, g_db_options, cache_dir);
 }
 
 // Renders model `m` alone from camera pose X_OC (object at the origin) and
@@ -323,7 +293,7 @@ json RunScaling(const std::string& cache_dir, int queries) {
   json out = json::array();
   std::printf("\n%-8s %10s %14s %16s %8s\n", "models", "templates", "vp-tree ms", "brute-force ms", "speed-up");
   for (int n : {5, 10, 21}) {
-    const ObjectDatabase objects = DissertationClasses(n);
+    const ObjectDatabase objects = bench::DissertationClasses(n);
     auto db = LoadOrBuild(objects, cache_dir);
     // All template descriptors stacked, for brute-force matching.
     Eigen::Index rows = 0;
@@ -377,7 +347,7 @@ int main(int argc, char** argv) {
   out["bench"] = "recognition";
   out["machine"] = bench::Machine();
   out["feature_smoothing_radius_m"] = g_db_options.features.smoothing_radius_m;
-  const ObjectDatabase objects = DissertationClasses();
+  const ObjectDatabase objects = bench::DissertationClasses();
   auto db = LoadOrBuild(objects, cache);
   auto rec = Recognizer::Create(db, objects).value();
   const int stride = quick ? 4 : 1;

@@ -1,0 +1,113 @@
+#pragma once
+// The multi-object view-planning loop of dissertation Algorithm 1, as a
+// state machine a server can hold per session (no gRPC here).
+//
+// Every observation is a depth image's clusters with the camera pose X_WC.
+// Clusters are associated with objects through a table occupancy grid (sec.
+// 5.6.1): a cluster whose centroid, projected on the table, falls within
+// `association_radius_m` of an object's cell joins that object; otherwise a
+// new object is made. Each undecided object seen is updated by Bayes' rule
+// with the observation model at the planning viewpoint nearest the camera's
+// direction from the object (lines 7–13; the camera is not turned to face
+// every object — its own orientation is used for the occlusion mapping). A
+// priority queue orders undecided objects by their probability of being of
+// interest (line 15). NextBestView pops the most likely object and asks the
+// policy for its next viewpoint or a decision (lines 18–31); when no object is
+// left it proposes views of unexplored parts of the table (line 25), and then
+// reports that the scene is done.
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/active/belief.h"
+#include "core/active/observation_model.h"
+#include "core/active/policies.h"
+#include "core/common/random.h"
+#include "core/geometry/camera.h"
+#include "core/render/depth_image.h"
+
+namespace vantage {
+
+struct ActiveSessionOptions {
+  double association_radius_m = 0.06;  // cluster ↔ object, on the table plane
+  double grid_cell_m = 0.02;           // occupancy grid resolution
+  double default_radius_m = 1.0;       // view sphere radius when a camera distance is unusable
+  double min_radius_m = 0.4, max_radius_m = 2.0;  // adapted radius ρ = distance camera–object, clamped
+  int explore_views = 6;               // azimuth steps of the exploration ring around the scene
+  double explore_elevation_rad = 0.6;
+  int max_steps_per_object = 0;        // 0 = as many as there are planning viewpoints
+  std::uint64_t seed = 0;              // for the random policy
+  Status Validate() const;
+};
+
+// One segmented cluster of an observation.
+struct ClusterObservation {
+  Vec3 centroid_W;
+  int top_template = -1;       // the VP-Tree's best template, −1 = no detection
+  int psi = kNotOccluded;      // occlusion state in the observing camera
+  int num_points = 0;
+};
+
+struct TrackedObject {
+  int id = 0;
+  Vec3 centroid_W = Vec3::Zero();
+  Belief belief;
+  std::vector<bool> visited;   // planning viewpoints measured from
+  int measurements = 0;
+  bool decided = false;
+  int decision = -1;           // hypothesis, when decided
+  double decision_probability = 0;
+  int last_view = -1;
+  double radius_m = 1.0;
+};
+
+struct NextView {
+  enum class Kind { kMove, kExplore, kDone };
+  Kind kind = Kind::kDone;
+  Pose3 X_WC = Pose3::Identity();  // where to put the camera (kMove, kExplore)
+  int object_id = -1;              // the object under evaluation (kMove)
+  int view = -1;                   // its planning viewpoint
+  std::vector<int> decided_now;    // objects decided while answering this call
+};
+
+class ActiveSession {
+ public:
+  // `model` and `policy` must outlive the session.
+  static Result<ActiveSession> Create(const ObservationModel& model, const ViewPolicy& policy,
+                                      const ActiveSessionOptions& options = {});
+
+  // Updates every object the clusters belong to. INVALID_ARGUMENT for a bad
+  // pose or cluster (non-finite, template out of range, bad ψ); on error no
+  // belief changes.
+  Status Observe(const Pose3& X_WC, const std::vector<ClusterObservation>& clusters);
+  // FAILED_PRECONDITION before the first observation.
+  Result<NextView> NextBestView();
+
+  const std::vector<TrackedObject>& objects() const { return objects_; }
+  const TrackedObject* Find(int id) const;
+  int current_object() const { return current_; }
+  int observations() const { return num_observations_; }
+  const ObservationModel& model() const { return *model_; }
+
+ private:
+  int Associate(const Vec3& centroid_W, const std::vector<TrackedObject>& objects) const;
+  const ObservationModel* model_ = nullptr;
+  const ViewPolicy* policy_ = nullptr;
+  ActiveSessionOptions options_;
+  std::vector<TrackedObject> objects_;
+  std::map<std::pair<int, int>, int> grid_;  // occupied cell → object id
+  int current_ = -1;                         // object under evaluation (id), −1 = unassigned
+  int num_observations_ = 0;
+  int explored_ = 0;
+  Vec3 first_camera_W_ = Vec3::Zero();
+  RandomEngine rng_;
+};
+
+// Pixels of a cluster: its points (camera frame) projected into the image,
+// each marking a (2·splat_px+1)² square. For DetectOcclusionState.
+std::vector<std::uint8_t> ClusterMask(const std::vector<Eigen::Vector3f>& points_C, const PinholeCamera& camera,
+                                      int splat_px = 1);
+
+}  // namespace vantage

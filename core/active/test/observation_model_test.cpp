@@ -1,0 +1,215 @@
+// The nominal observation model on a small database, its projection onto
+// hypotheses and planning views, and the view policies on it.
+#include "core/active/observation_model.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+#include <unistd.h>
+
+#include "core/active/policies.h"
+
+namespace vantage {
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+const std::vector<std::string> kModels = {"handlebottle", "watercan", "gastank"};
+
+const ObjectDatabase& Objects() {
+  static const ObjectDatabase db = [] {
+    ObjectDatabase d;
+    for (const auto& n : kModels) EXPECT_TRUE(d.Add(*ObjectDatabase::Builtin().Find(n)).ok());
+    return d;
+  }();
+  return db;
+}
+
+const RecognitionDatabase& Database() {
+  static const RecognitionDatabase db = [] {
+    RecognitionDatabaseOptions o;
+    o.templates.num_viewpoints = 16;
+    auto built = RecognitionDatabase::Build(Objects(), o);
+    EXPECT_TRUE(built.ok()) << built.status().ToString();
+    return std::move(built).value();
+  }();
+  return db;
+}
+
+ObservationModelOptions SmallOptions() {
+  ObservationModelOptions o;
+  o.num_fine_viewpoints = 16;
+  o.samples = 2;
+  o.seed = 5;
+  return o;
+}
+
+std::shared_ptr<const NominalObservationModel> Nominal() {
+  static std::shared_ptr<const NominalObservationModel> m = [] {
+    int last_done = 0, last_total = 0;
+    auto built = NominalObservationModel::Build(Database(), Objects(), SmallOptions(), [&](int d, int t) {
+      EXPECT_GT(d, last_done);
+      last_done = d, last_total = t;
+    });
+    EXPECT_TRUE(built.ok()) << built.status().ToString();
+    EXPECT_EQ(last_done, last_total);
+    EXPECT_EQ(last_total, 16 * 3);
+    return std::make_shared<const NominalObservationModel>(std::move(built).value());
+  }();
+  return m;
+}
+
+ObservationModel Model() {
+  auto hyps = HypothesisSet::Create({{"handlebottle", YawHypotheses(6)}});
+  auto views = PlanningViews::Create();
+  EXPECT_TRUE(hyps.ok() && views.ok());
+  auto model = ObservationModel::Create(Nominal(), Database(), *hyps, *views);
+  EXPECT_TRUE(model.ok()) << model.status().ToString();
+  return std::move(model).value();
+}
+
+TEST(ObservationSpace, TemplatesOfInterestKeepTheirViewOthersOnlyTheModel) {
+  auto hyps = HypothesisSet::Create({{"watercan", YawHypotheses(2)}});
+  ASSERT_TRUE(hyps.ok());
+  auto space = ObservationSpace::Create(Database(), *hyps);
+  ASSERT_TRUE(space.ok());
+  EXPECT_EQ(space->size(), 16 * 1 + 2 + 1);
+  const auto& db = Database();
+  for (size_t t = 0; t < db.templates().size(); ++t) {
+    const auto& rec = db.templates()[t];
+    const int z = space->FromTemplate(static_cast<int>(t));
+    if (db.models()[rec.model_index].name == "watercan") EXPECT_EQ(z, rec.view_index);
+    else EXPECT_GE(z, 16);
+  }
+  EXPECT_EQ(space->FromTemplate(-1), space->no_detection());
+  EXPECT_EQ(space->Name(space->no_detection()), "no-detection");
+  auto unknown = HypothesisSet::Create({{"no-such-model", YawHypotheses(2)}});
+  EXPECT_EQ(ObservationSpace::Create(Database(), *unknown).status().code(), StatusCode::kNotFound);
+}
+
+TEST(NominalObservationModel, NoiseFreeishDetectorMostlyNamesTheRightModel) {
+  const auto nm = Nominal();
+  const auto& db = Database();
+  int right = 0, total = 0;
+  for (int v = 0; v < nm->num_views(); ++v)
+    for (int m = 0; m < nm->num_models(); ++m)
+      for (int k = 0; k < nm->samples(); ++k) {
+        const int t = nm->TopTemplate(v, m, kNotOccluded, k);
+        ++total;
+        right += t >= 0 && db.templates()[t].model_index == m;
+        EXPECT_EQ(nm->TopTemplate(v, m, kFullyOccluded, k), -1);
+      }
+  EXPECT_GT(static_cast<double>(right) / total, 0.8);
+  EXPECT_GT(nm->build_seconds(), 0);
+}
+
+TEST(NominalObservationModel, SaveLoadKeepsEverySampleAndTheKey) {
+  const auto nm = Nominal();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("vantage_obs_" + std::to_string(getpid()) + ".bin")).string();
+  ASSERT_TRUE(nm->Save(path).ok());
+  auto back = NominalObservationModel::Load(path);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->key(), nm->key());
+  EXPECT_EQ(back->key(), NominalObservationModel::Key(Database(), SmallOptions()));
+  for (int v = 0; v < nm->num_views(); ++v)
+    for (int m = 0; m < nm->num_models(); ++m)
+      for (int psi = 0; psi < kNumOcclusionStates; ++psi)
+        for (int k = 0; k < nm->samples(); ++k)
+          ASSERT_EQ(back->TopTemplate(v, m, psi, k), nm->TopTemplate(v, m, psi, k));
+  ObservationModelOptions other = SmallOptions();
+  other.samples = 3;
+  EXPECT_NE(NominalObservationModel::Key(Database(), other), nm->key());
+  std::filesystem::resize_file(path, 100);
+  EXPECT_EQ(NominalObservationModel::Load(path).status().code(), StatusCode::kDataLoss);
+  std::filesystem::remove(path);
+  EXPECT_EQ(NominalObservationModel::Load(path).status().code(), StatusCode::kNotFound);
+}
+
+TEST(ObservationModel, EveryRowIsASmoothedDistribution) {
+  const ObservationModel model = Model();
+  for (int x = 0; x < model.views().size(); ++x)
+    for (int h = 0; h < model.hypotheses().size(); ++h) {
+      double sum = 0;
+      for (float p : model.PlanningTable(x)[h]) {
+        EXPECT_GT(p, 0.0f);
+        sum += p;
+      }
+      EXPECT_NEAR(sum, 1.0, 1e-5);
+    }
+}
+
+TEST(ObservationModel, LookupFollowsTheObjectsRotation) {
+  // Rotating the object by a hypothesis' yaw and the camera with it must give
+  // that hypothesis the likelihoods the yaw-0 hypothesis has for the unrotated camera.
+  const ObservationModel model = Model();
+  const Mat3 R = RotationFromYawPitchRoll(kPi / 3, 0, 0);  // hypothesis 1 is yaw 60°
+  for (int x = 0; x < model.views().size(); x += 5) {
+    const Vec3 dir = model.views().direction_W(x);
+    const Mat3 R_WC = LookAt(dir, Vec3::Zero()).linear();
+    for (int psi : {int{kNotOccluded}, int{kOccludedLeft}, kOccludedTop | kOccludedRight})
+      for (int z = 0; z < model.num_observations(); ++z) {
+        const auto at_zero = model.Likelihoods(z, dir, R_WC, psi);
+        const auto rotated = model.Likelihoods(z, R * dir, R * R_WC, psi);
+        ASSERT_FLOAT_EQ(rotated[1], at_zero[0]) << "x=" << x << " z=" << z << " psi=" << psi;
+        ASSERT_FLOAT_EQ(rotated[2], at_zero[1]);
+      }
+  }
+}
+
+TEST(ObservationModel, RefusesANominalModelOfAnotherDatabase) {
+  ObjectDatabase two;
+  ASSERT_TRUE(two.Add(*ObjectDatabase::Builtin().Find("handlebottle")).ok());
+  ASSERT_TRUE(two.Add(*ObjectDatabase::Builtin().Find("cups")).ok());
+  RecognitionDatabaseOptions o;
+  o.templates.num_viewpoints = 8;
+  auto other = RecognitionDatabase::Build(two, o);
+  ASSERT_TRUE(other.ok());
+  auto hyps = HypothesisSet::Create({{"handlebottle", YawHypotheses(6)}});
+  auto views = PlanningViews::Create();
+  EXPECT_EQ(ObservationModel::Create(Nominal(), *other, *hyps, *views).status().code(), StatusCode::kInvalidArgument);
+}
+
+// A measurement drawn from the model's own planning table for a true hypothesis.
+MeasureFn SampleFrom(const ObservationModel& model, int truth, RandomEngine& rng) {
+  return [&model, truth, &rng](int view) -> Result<Measurement> {
+    const auto& row = model.PlanningTable(view)[truth];
+    std::discrete_distribution<int> pick(row.begin(), row.end());
+    const int z = pick(rng);
+    return Measurement{z, kNotOccluded, model.PlanningLikelihoods(view, z)};
+  };
+}
+
+TEST(Policies, StaticLooksOnceOthersNeverRevisit) {
+  const ObservationModel model = Model();
+  RandomEngine rng = MakeEngine(11);
+  const auto stat = MakeStaticPolicy(model);
+  const auto rnd = MakeRandomPolicy(model);
+  const auto gmi = MakeGreedyMiPolicy(model);
+  for (int truth = 0; truth < model.hypotheses().size(); ++truth)
+    for (int start = 0; start < model.views().size(); start += 7) {
+      auto s = RunEpisode(model, *stat, start, SampleFrom(model, truth, rng), truth, rng);
+      ASSERT_TRUE(s.ok());
+      EXPECT_EQ(s->steps.size(), 1u);
+      EXPECT_DOUBLE_EQ(s->movement_cost, 0.0);
+      for (const ViewPolicy* p : {rnd.get(), gmi.get()}) {
+        auto e = RunEpisode(model, *p, start, SampleFrom(model, truth, rng), truth, rng);
+        ASSERT_TRUE(e.ok()) << e.status().ToString();
+        std::set<int> seen;
+        for (const auto& step : e->steps) EXPECT_TRUE(seen.insert(step.view).second) << PolicyKindName(p->kind());
+        // Stops as soon as a hypothesis reaches 0.6, or when every view is used.
+        for (size_t i = 0; i + 1 < e->steps.size(); ++i)
+          EXPECT_LT(*std::max_element(e->steps[i].belief.begin(), e->steps[i].belief.end()), 0.6);
+        const auto& last = e->steps.back().belief;
+        if (e->steps.size() < static_cast<size_t>(model.views().size())) {
+          EXPECT_GE(last[e->decision], 0.6);
+        }
+        EXPECT_NEAR(e->measurement_cost, static_cast<double>(e->steps.size()), 1e-12);
+        EXPECT_DOUBLE_EQ(e->decision_cost, e->decision == truth ? 0.0 : 75.0);
+      }
+    }
+}
+
+}  // namespace
+}  // namespace vantage
