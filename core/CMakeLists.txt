@@ -28,10 +28,15 @@ target_include_directories(vantage_recognition SYSTEM PRIVATE ${PCL_INCLUDE_DIRS
 target_compile_definitions(vantage_recognition PRIVATE ${PCL_DEFINITIONS})
 target_link_libraries(vantage_recognition PUBLIC vantage_render PRIVATE ${PCL_LIBRARIES})
 
+# active/: discrete POMDP model, point-based solver and .pomdp/.policy IO.
+add_library(vantage_pomdp active/pomdp.cpp active/pomdp_solver.cpp active/pomdp_io.cpp)
+target_link_libraries(vantage_pomdp PUBLIC vantage_common)
+
 if(VANTAGE_BUILD_TESTS)
   add_subdirectory(geometry/test)
   add_subdirectory(mesh/test)
   add_subdirectory(render/test)
   add_subdirectory(sim/test)
   add_subdirectory(recognition/test)
+  add_subdirectory(active/test)
 endif()
