@@ -7,3 +7,15 @@ target_link_libraries(bench_render PRIVATE vantage_sim vantage_bench_util embree
 
 add_executable(bench_recognition recognition/bench_recognition.cpp)
 target_link_libraries(bench_recognition PRIVATE vantage_recognition vantage_sim vantage_bench_util)
+
+add_executable(bench_active active/bench_active.cpp)
+target_link_libraries(bench_active PRIVATE vantage_active vantage_sim vantage_bench_util)
+
+add_executable(bench_pomdp pomdp/bench_pomdp.cpp)
+target_link_libraries(bench_pomdp PRIVATE vantage_active vantage_bench_util)
+
+add_executable(bench_orientation orientation/bench_orientation.cpp)
+target_link_libraries(bench_orientation PRIVATE vantage_active vantage_sim vantage_bench_util)
+
+add_executable(bench_observation_model active/bench_observation_model.cpp)
+target_link_libraries(bench_observation_model PRIVATE vantage_active vantage_bench_util)

@@ -32,6 +32,12 @@ target_link_libraries(vantage_recognition PUBLIC vantage_render PRIVATE ${PCL_LI
 add_library(vantage_pomdp active/pomdp.cpp active/pomdp_solver.cpp active/pomdp_io.cpp)
 target_link_libraries(vantage_pomdp PUBLIC vantage_common)
 
+# Active recognition (ch. 5): hypotheses, observation model, beliefs, view policies,
+# the active POMDP and the multi-object loop of Algorithm 1.
+add_library(vantage_active active/hypotheses.cpp active/occlusion.cpp active/planning_views.cpp active/belief.cpp
+            active/observation_model.cpp active/policies.cpp active/active_pomdp.cpp active/active_session.cpp)
+target_link_libraries(vantage_active PUBLIC vantage_recognition vantage_pomdp)
+
 if(VANTAGE_BUILD_TESTS)
   add_subdirectory(geometry/test)
   add_subdirectory(mesh/test)

@@ -88,29 +88,29 @@ Status PomdpModel::Validate() const {
   return CheckRow(b0, num_states, "initial_belief", "s");
 }
 
-Belief Belief::FromDense(const std::vector<double>& dense) {
-  Belief b;
+PomdpBelief PomdpBelief::FromDense(const std::vector<double>& dense) {
+  PomdpBelief b;
   for (int s = 0; s < static_cast<int>(dense.size()); ++s)
     if (dense[s] > 0.0) b.entries.push_back({s, dense[s]});
   return b;
 }
 
-Belief Belief::PointMass(int state) { return Belief{{{state, 1.0}}}; }
+PomdpBelief PomdpBelief::PointMass(int state) { return PomdpBelief{{{state, 1.0}}}; }
 
-std::vector<double> Belief::ToDense(int num_states) const {
+std::vector<double> PomdpBelief::ToDense(int num_states) const {
   std::vector<double> dense(num_states, 0.0);
   for (const SparseEntry& e : entries)
     if (e.index >= 0 && e.index < num_states) dense[e.index] = e.p;
   return dense;
 }
 
-double Belief::Dot(const std::vector<double>& v) const {
+double PomdpBelief::Dot(const std::vector<double>& v) const {
   double sum = 0.0;
   for (const SparseEntry& e : entries) sum += e.p * v[e.index];
   return sum;
 }
 
-Status CheckBelief(const Belief& b, int num_states) {
+Status CheckBelief(const PomdpBelief& b, int num_states) {
   if (b.entries.empty()) return InvalidArgument("belief has no entries");
   double sum = 0.0;
   int previous = -1;
@@ -130,7 +130,7 @@ Status CheckBelief(const Belief& b, int num_states) {
   return Status::Ok();
 }
 
-Result<BeliefUpdate> UpdateBelief(const PomdpModel& model, const Belief& b, int a, int z) {
+Result<BeliefUpdate> UpdateBelief(const PomdpModel& model, const PomdpBelief& b, int a, int z) {
   if (a < 0 || a >= model.num_actions)
     return InvalidArgument("action " + std::to_string(a) + " outside [0, " + std::to_string(model.num_actions) + ")");
   if (z < 0 || z >= model.num_observations)

@@ -53,13 +53,13 @@ struct PomdpModel {
 
 // A sparse belief: entries sorted by strictly increasing state index, every
 // p > 0, Σ p = 1.
-struct Belief {
+struct PomdpBelief {
   std::vector<SparseEntry> entries;
 
   // Keeps the positive entries of a dense distribution (no renormalisation).
-  static Belief FromDense(const std::vector<double>& dense);
+  static PomdpBelief FromDense(const std::vector<double>& dense);
   // Point mass on one state.
-  static Belief PointMass(int state);
+  static PomdpBelief PointMass(int state);
   std::vector<double> ToDense(int num_states) const;
   // Σ_s b(s) v[s] over the nonzeros. Precondition: indices < v.size().
   double Dot(const std::vector<double>& v) const;
@@ -68,10 +68,10 @@ struct Belief {
 // OK, or INVALID_ARGUMENT if b is empty, has an index outside [0, num_states),
 // unsorted or repeated indices, a p ≤ 0 or > 1 or not finite, or a sum that
 // differs from 1 by more than kPomdpProbabilityTolerance.
-Status CheckBelief(const Belief& b, int num_states);
+Status CheckBelief(const PomdpBelief& b, int num_states);
 
 struct BeliefUpdate {
-  Belief posterior;                  // b' = τ(b, a, z)
+  PomdpBelief posterior;                  // b' = τ(b, a, z)
   double observation_probability = 0.0;  // P(z | b, a)
 };
 
@@ -80,6 +80,6 @@ struct BeliefUpdate {
 // Precondition: model.Validate() is OK (not rechecked: this runs per step).
 // INVALID_ARGUMENT for a or z out of range or a belief that fails CheckBelief;
 // FAILED_PRECONDITION if P(z | b, a) = 0 (z cannot be observed).
-Result<BeliefUpdate> UpdateBelief(const PomdpModel& model, const Belief& b, int a, int z);
+Result<BeliefUpdate> UpdateBelief(const PomdpModel& model, const PomdpBelief& b, int a, int z);
 
 }  // namespace vantage

@@ -54,13 +54,13 @@ bool SameEntries(const std::vector<SparseEntry>& x, const std::vector<SparseEntr
   return true;
 }
 
-bool IndicesInRange(const Belief& b, int num_states) {
+bool IndicesInRange(const PomdpBelief& b, int num_states) {
   for (const SparseEntry& e : b.entries)
     if (e.index < 0 || e.index >= num_states) return false;
   return true;
 }
 
-double AlphaDot(const AlphaVector& alpha, const Belief& b) {
+double AlphaDot(const AlphaVector& alpha, const PomdpBelief& b) {
   double sum = 0.0;
   for (const SparseEntry& e : b.entries) sum += e.p * alpha.values[e.index];
   return sum;
@@ -71,7 +71,7 @@ double AlphaDot(const AlphaVector& alpha, const Belief& b) {
 // ---------------------------------------------------------------------------
 // PomdpPolicy
 
-double PomdpPolicy::Value(const Belief& b) const {
+double PomdpPolicy::Value(const PomdpBelief& b) const {
   if (!IndicesInRange(b, num_states)) return std::numeric_limits<double>::quiet_NaN();
   double best = -kInf;
   for (const AlphaVector& alpha : alpha_vectors)
@@ -79,7 +79,7 @@ double PomdpPolicy::Value(const Belief& b) const {
   return best;
 }
 
-int PomdpPolicy::BestAction(const Belief& b) const {
+int PomdpPolicy::BestAction(const PomdpBelief& b) const {
   if (!IndicesInRange(b, num_states)) return -1;
   int action = -1;
   double best = -kInf;
@@ -94,7 +94,7 @@ int PomdpPolicy::BestAction(const Belief& b) const {
   return action;
 }
 
-int PomdpPolicy::BestAction(const Belief& b, const std::vector<bool>& allowed_actions) const {
+int PomdpPolicy::BestAction(const PomdpBelief& b, const std::vector<bool>& allowed_actions) const {
   if (!IndicesInRange(b, num_states)) return -1;
   int action = -1;
   double best = -kInf;
@@ -128,7 +128,7 @@ PomdpUpperBound::PomdpUpperBound(std::vector<std::vector<double>> fib_q) {
   by_first_state_.resize(num_states);
 }
 
-double PomdpUpperBound::Value(const Belief& b) const { return Value(b.entries.data(), b.entries.size()); }
+double PomdpUpperBound::Value(const PomdpBelief& b) const { return Value(b.entries.data(), b.entries.size()); }
 
 double PomdpUpperBound::Value(const SparseEntry* b, std::size_t n) const {
   double corner_value = 0.0;
@@ -166,14 +166,14 @@ double PomdpUpperBound::Value(const SparseEntry* b, std::size_t n) const {
   return best;
 }
 
-int PomdpUpperBound::FindPoint(const Belief& b, std::uint64_t hash) const {
+int PomdpUpperBound::FindPoint(const PomdpBelief& b, std::uint64_t hash) const {
   const auto range = by_hash_.equal_range(hash);
   for (auto it = range.first; it != range.second; ++it)
     if (SameEntries(points_[it->second].belief.entries, b.entries)) return it->second;
   return -1;
 }
 
-bool PomdpUpperBound::Update(const Belief& b, double v) {
+bool PomdpUpperBound::Update(const PomdpBelief& b, double v) {
   const double current = Value(b);
   if (!(v < current - kImprovementTolerance * std::max(1.0, std::abs(current)))) return false;
   if (b.entries.size() == 1) {
@@ -268,25 +268,25 @@ class Solver {
 
   // max_k α_k·b over (possibly unnormalised) entries; *argmax gets k.
   double LowerValue(const SparseEntry* b, std::size_t n, int* argmax);
-  double LowerValue(const Belief& b) {
+  double LowerValue(const PomdpBelief& b) {
     int k = 0;
     return LowerValue(b.entries.data(), b.entries.size(), &k);
   }
   // Adds a vector; successors are the vectors its plan continues with
   // (empty = the new vector itself, for a blind policy).
-  void AddAlpha(int action, const std::vector<double>& values, const Belief* witness, std::vector<int> successors);
+  void AddAlpha(int action, const std::vector<double>& values, const PomdpBelief* witness, std::vector<int> successors);
   void Prune();
 
-  void Expand(const Belief& b, Expansion* e);
+  void Expand(const PomdpBelief& b, Expansion* e);
   // Upper backup at b; fills q[a] = Q̄(b, a) and stores the point.
-  void BackupUpper(const Belief& b, const Expansion& e, std::vector<double>* q);
-  void BackupLower(const Belief& b, const Expansion& e);
+  void BackupUpper(const PomdpBelief& b, const Expansion& e, std::vector<double>* q);
+  void BackupLower(const PomdpBelief& b, const Expansion& e);
   // Index of the largest value; ties (within the improvement tolerance) are
   // broken at random.
   int ArgmaxWithTies(const std::vector<double>& values);
 
   void RootBounds(std::vector<double>* lower, std::vector<double>* upper);
-  void Trial(const Belief& root, double epsilon);
+  void Trial(const PomdpBelief& root, double epsilon);
 
   const PomdpModel& model_;
   const std::vector<PomdpRoot>& roots_;
@@ -302,7 +302,7 @@ class Solver {
   // Lower bound, stored state-major: alpha_cols_[s][k] = α_k(s).
   std::vector<std::vector<double>> alpha_cols_;
   std::vector<int> alpha_action_;
-  std::vector<Belief> alpha_witness_;  // empty belief for the blind vectors
+  std::vector<PomdpBelief> alpha_witness_;  // empty belief for the blind vectors
   std::vector<std::vector<int>> alpha_successors_;  // distinct α_{a,z} of each vector's plan
   int default_alpha_ = 0;  // the blind vector used for observations of probability 0
   int next_prune_size_ = kMinPruneSize;
@@ -316,7 +316,7 @@ class Solver {
   std::vector<int> chosen_alpha_;  // [z] → α_{a,z} during a lower backup; −1 = default_alpha_
   std::vector<double> q_;
   std::vector<Expansion> path_expansions_;
-  std::vector<Belief> path_;
+  std::vector<PomdpBelief> path_;
 
   std::int64_t num_backups_ = 0;
 };
@@ -461,12 +461,12 @@ double Solver::LowerValue(const SparseEntry* b, std::size_t n, int* argmax) {
   return K > 0 ? acc[best] : -kInf;
 }
 
-void Solver::AddAlpha(int action, const std::vector<double>& values, const Belief* witness,
+void Solver::AddAlpha(int action, const std::vector<double>& values, const PomdpBelief* witness,
                       std::vector<int> successors) {
   if (successors.empty()) successors.push_back(num_alpha());
   for (int s = 0; s < S_; ++s) alpha_cols_[s].push_back(values[s]);
   alpha_action_.push_back(action);
-  alpha_witness_.push_back(witness != nullptr ? *witness : Belief{});
+  alpha_witness_.push_back(witness != nullptr ? *witness : PomdpBelief{});
   alpha_successors_.push_back(std::move(successors));
 }
 
@@ -474,14 +474,14 @@ void Solver::Prune() {
   const int K = num_alpha();
   std::vector<char> keep(K, 0);
   std::unordered_multimap<std::uint64_t, int> seen;  // witness hash → alpha index, to skip repeats
-  auto keep_best_at = [&](const Belief& b) {
+  auto keep_best_at = [&](const PomdpBelief& b) {
     int k = 0;
     LowerValue(b.entries.data(), b.entries.size(), &k);
     keep[k] = 1;
   };
   for (const PomdpRoot& root : roots_) keep_best_at(root.belief);
   for (int k = 0; k < K; ++k) {
-    const Belief& w = alpha_witness_[k];
+    const PomdpBelief& w = alpha_witness_[k];
     if (w.entries.empty()) continue;
     const std::uint64_t hash = HashEntries(w.entries.data(), w.entries.size());
     bool repeat = false;
@@ -531,7 +531,7 @@ void Solver::Prune() {
   next_prune_size_ = std::max(kMinPruneSize, 2 * kept);
 }
 
-void Solver::Expand(const Belief& b, Expansion* e) {
+void Solver::Expand(const PomdpBelief& b, Expansion* e) {
   e->actions.resize(A_);
   e->branches.clear();
   e->entries.clear();
@@ -565,7 +565,7 @@ void Solver::Expand(const Belief& b, Expansion* e) {
   }
 }
 
-void Solver::BackupUpper(const Belief& b, const Expansion& e, std::vector<double>* q) {
+void Solver::BackupUpper(const PomdpBelief& b, const Expansion& e, std::vector<double>* q) {
   q->assign(A_, 0.0);
   double best = -kInf;
   for (int a = 0; a < A_; ++a) {
@@ -582,7 +582,7 @@ void Solver::BackupUpper(const Belief& b, const Expansion& e, std::vector<double
   upper_.Update(b, best);
 }
 
-void Solver::BackupLower(const Belief& b, const Expansion& e) {
+void Solver::BackupLower(const PomdpBelief& b, const Expansion& e) {
   int best_action = 0;
   double best = -kInf;
   for (int a = 0; a < A_; ++a) {
@@ -661,9 +661,9 @@ void Solver::RootBounds(std::vector<double>* lower, std::vector<double>* upper) 
   }
 }
 
-void Solver::Trial(const Belief& root, double epsilon) {
+void Solver::Trial(const PomdpBelief& root, double epsilon) {
   path_.clear();
-  Belief b = root;
+  PomdpBelief b = root;
   std::vector<double> child_excess;
   for (int t = 0;; ++t) {
     const double gap = upper_.Value(b) - LowerValue(b);
@@ -690,7 +690,7 @@ void Solver::Trial(const Belief& root, double epsilon) {
     }
     const Expansion::Branch& br = e.branches[act.branch_begin + ArgmaxWithTies(child_excess)];
     path_.push_back(std::move(b));
-    b = Belief{};
+    b = PomdpBelief{};
     for (int i = br.begin; i < br.end; ++i)
       b.entries.push_back({e.entries[i].index, e.entries[i].p / br.probability});
   }
@@ -796,7 +796,7 @@ Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const std::vector<Pomd
 
 Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const PomdpSolverOptions& options) {
   VANTAGE_RETURN_IF_ERROR(model.Validate());
-  return SolvePomdp(model, {PomdpRoot{Belief::FromDense(model.initial_belief), 1.0}}, options);
+  return SolvePomdp(model, {PomdpRoot{PomdpBelief::FromDense(model.initial_belief), 1.0}}, options);
 }
 
 }  // namespace vantage

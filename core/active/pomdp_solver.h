@@ -25,7 +25,7 @@
 // iterated in place from the constant max R/(1−γ) (every iterate is an upper
 // bound, so a sweep cut short by half the time budget is still one), with
 // absorbing states (s → s under every action) set exactly:
-// Q(s,a) = R(a,s) + γ max_a' R(a',s)/(1−γ). C(s) = max_a Q(s,a). Belief points (b_i, v_i) are interpolated by
+// Q(s,a) = R(a,s) + γ max_a' R(a',s)/(1−γ). C(s) = max_a Q(s,a). PomdpBelief points (b_i, v_i) are interpolated by
 // the sawtooth rule (Hauskrecht 2000; HSVI):
 //   V̄(b) = min( C·b, min_i [ C·b + φ_i (v_i − C·b_i) ], max_a Q_a·b ),
 //   φ_i  = min_{s: b_i(s)>0} b(s)/b_i(s),
@@ -83,14 +83,14 @@ struct PomdpPolicy {
 
   // max_k α_k·b; −∞ without vectors, NaN if b has a state index outside
   // [0, num_states).
-  double Value(const Belief& b) const;
+  double Value(const PomdpBelief& b) const;
   // The action of the best vector at b; −1 without vectors or for a bad index.
   // Ties go to the first vector.
-  int BestAction(const Belief& b) const;
+  int BestAction(const PomdpBelief& b) const;
   // The same, over the vectors whose action is allowed (allowed_actions[a];
   // actions beyond its size are not allowed); −1 if none is. This is how a
   // caller forbids an action, e.g. revisiting a viewpoint.
-  int BestAction(const Belief& b, const std::vector<bool>& allowed_actions) const;
+  int BestAction(const PomdpBelief& b, const std::vector<bool>& allowed_actions) const;
 };
 
 // The upper bound V̄ described above: FIB planes and corner values plus
@@ -103,12 +103,12 @@ class PomdpUpperBound {
 
   // V̄(b). Precondition: indices in [0, num_states()), Σ b = 1 (the rule is
   // homogeneous, so an unnormalised b gives the scaled value).
-  double Value(const Belief& b) const;
+  double Value(const PomdpBelief& b) const;
   // The same over n sparse entries sorted by state.
   double Value(const SparseEntry* entries, std::size_t n) const;
   // Records the upper bound v at b (a point, or a corner for a point mass).
   // Returns true if it lowers V̄(b).
-  bool Update(const Belief& b, double v);
+  bool Update(const PomdpBelief& b, double v);
 
   int num_states() const { return static_cast<int>(corner_.size()); }
   int num_points() const { return static_cast<int>(points_.size()); }
@@ -116,11 +116,11 @@ class PomdpUpperBound {
 
  private:
   struct Point {
-    Belief belief;
+    PomdpBelief belief;
     double value = 0.0;
   };
   // The point at exactly b, or −1.
-  int FindPoint(const Belief& b, std::uint64_t hash) const;
+  int FindPoint(const PomdpBelief& b, std::uint64_t hash) const;
 
   int num_actions_ = 0;
   std::vector<double> fib_q_;   // [s * num_actions_ + a]
@@ -143,7 +143,7 @@ struct PomdpSolverOptions {
 
 // A root of the search and its weight (> 0) in the reported root value.
 struct PomdpRoot {
-  Belief belief;
+  PomdpBelief belief;
   double weight = 1.0;
 };
 
@@ -178,7 +178,7 @@ struct PomdpSolution {
   int fib_iterations = 0;        // FIB sweeps done
   bool fib_converged = false;    // false if the FIB was cut short by the time budget (still an upper bound)
 
-  double UpperValue(const Belief& b) const { return upper_bound.Value(b); }
+  double UpperValue(const PomdpBelief& b) const { return upper_bound.Value(b); }
 };
 
 // Solves from several roots. INVALID_ARGUMENT for an invalid model, invalid

@@ -9,7 +9,10 @@
 #include <set>
 #include <unistd.h>
 
+#include "core/active/active_pomdp.h"
+#include "core/active/active_session.h"
 #include "core/active/policies.h"
+#include "core/active/pomdp_io.h"
 
 namespace vantage {
 namespace {
@@ -209,6 +212,131 @@ TEST(Policies, StaticLooksOnceOthersNeverRevisit) {
         EXPECT_DOUBLE_EQ(e->decision_cost, e->decision == truth ? 0.0 : 75.0);
       }
     }
+}
+
+TEST(ActivePomdp, ExportParsesBackToTheSameModel) {
+  const ObservationModel model = Model();
+  auto pomdp = BuildActivePomdp(model);
+  ASSERT_TRUE(pomdp.ok()) << pomdp.status().ToString();
+  EXPECT_EQ(pomdp->num_states, 42 * 7 + 1);
+  EXPECT_EQ(pomdp->num_actions, 42 + 7);
+  EXPECT_EQ(pomdp->num_observations, model.num_observations() + 1);
+  auto text = FormatPomdp(*pomdp);
+  ASSERT_TRUE(text.ok());
+  EXPECT_NE(text->find("values: reward"), std::string::npos);
+  auto back = ParsePomdpString(*text);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->num_states, pomdp->num_states);
+  EXPECT_DOUBLE_EQ(back->discount, pomdp->discount);
+  for (int a = 0; a < pomdp->num_actions; ++a)
+    for (int s = 0; s < pomdp->num_states; ++s) {
+      ASSERT_NEAR(back->reward[a][s], pomdp->reward[a][s], 1e-9);
+      auto dense = [](const std::vector<SparseEntry>& row, int n) {
+        std::vector<double> d(n, 0.0);
+        for (const auto& e : row) d[e.index] += e.p;
+        return d;
+      };
+      const auto t0 = dense(pomdp->transition[a][s], pomdp->num_states), t1 = dense(back->transition[a][s], back->num_states);
+      const auto o0 = dense(pomdp->observation[a][s], pomdp->num_observations),
+                 o1 = dense(back->observation[a][s], back->num_observations);
+      for (size_t i = 0; i < t0.size(); ++i) ASSERT_NEAR(t0[i], t1[i], 1e-9);
+      for (size_t i = 0; i < o0.size(); ++i) ASSERT_NEAR(o0[i], o1[i], 1e-9);
+    }
+  // The terminal state self-loops with reward exactly 0 under every action.
+  const int terminal = pomdp->num_states - 1;
+  for (int a = 0; a < pomdp->num_actions; ++a) {
+    EXPECT_EQ(pomdp->reward[a][terminal], 0.0);
+    ASSERT_EQ(pomdp->transition[a][terminal].size(), 1u);
+    EXPECT_EQ(pomdp->transition[a][terminal][0].index, terminal);
+  }
+}
+
+TEST(ActivePomdp, NonMyopicPolicyNeverRevisitsAndBeatsStaticOnItsOwnModel) {
+  const ObservationModel model = Model();
+  auto solved = SolveActivePomdp(model, ActivePomdpOptions{}, 5.0, 1);
+  ASSERT_TRUE(solved.ok()) << solved.status().ToString();
+  EXPECT_LE(solved->lower_bound, solved->upper_bound + 1e-9);
+  const auto nvp = MakeNonMyopicPolicy(model, *solved);
+  const auto stat = MakeStaticPolicy(model);
+  RandomEngine rng = MakeEngine(2);
+  double nvp_cost = 0, static_cost = 0;
+  int episodes = 0;
+  for (int truth = 0; truth < model.hypotheses().size(); ++truth)
+    for (int start = 0; start < model.views().size(); start += 3) {
+      auto e = RunEpisode(model, *nvp, start, SampleFrom(model, truth, rng), truth, rng);
+      ASSERT_TRUE(e.ok()) << e.status().ToString();
+      std::set<int> seen;
+      for (const auto& step : e->steps) EXPECT_TRUE(seen.insert(step.view).second);
+      auto s = RunEpisode(model, *stat, start, SampleFrom(model, truth, rng), truth, rng);
+      ASSERT_TRUE(s.ok());
+      nvp_cost += e->total_cost();
+      static_cost += s->total_cost();
+      ++episodes;
+    }
+  EXPECT_LT(nvp_cost / episodes, static_cost / episodes);
+  // Saved beside the database and loaded back, it chooses the same actions.
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("vantage_policy_" + std::to_string(getpid()) + ".policy")).string();
+  ASSERT_TRUE(SaveActivePolicy(*solved, path).ok());
+  auto loaded = LoadActivePolicy(model, path);
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  ASSERT_EQ(loaded->policy.alpha_vectors.size(), solved->policy.alpha_vectors.size());
+  const Belief b = UniformBelief(model.hypotheses().size());
+  for (int x = 0; x < model.views().size(); ++x)
+    EXPECT_EQ(loaded->policy.BestAction(ActiveBelief(x, b)), solved->policy.BestAction(ActiveBelief(x, b)));
+  std::filesystem::remove(path);
+}
+
+TEST(ActiveSession, TracksObjectsAndDecidesThroughTheLoop) {
+  const ObservationModel model = Model();
+  const auto gmi = MakeGreedyMiPolicy(model);
+  auto session = ActiveSession::Create(model, *gmi);
+  ASSERT_TRUE(session.ok());
+  EXPECT_EQ(session->NextBestView().status().code(), StatusCode::kFailedPrecondition);
+  // Two objects 30 cm apart; the detector sees a handlebottle template for the
+  // first and the gastank for the second.
+  const auto& db = Database();
+  int bottle_template = -1, gastank_template = -1;
+  for (size_t t = 0; t < db.templates().size(); ++t) {
+    const std::string& name = db.models()[db.templates()[t].model_index].name;
+    if (name == "handlebottle" && bottle_template < 0) bottle_template = static_cast<int>(t);
+    if (name == "gastank" && gastank_template < 0) gastank_template = static_cast<int>(t);
+  }
+  const Vec3 a(0.0, 0.0, 0.1), b(0.3, 0.0, 0.1);
+  const Pose3 X_WC = LookAt(Vec3(-0.8, 0.2, 0.6), Vec3(0.15, 0, 0.1));
+  ASSERT_TRUE(session->Observe(X_WC, {{a, bottle_template, kNotOccluded, 500}, {b, gastank_template, kNotOccluded, 500}}).ok());
+  ASSERT_EQ(session->objects().size(), 2u);
+  // A cluster 2 cm from the first object joins it.
+  ASSERT_TRUE(session->Observe(X_WC, {{a + Vec3(0.02, 0, 0), bottle_template, kNotOccluded, 500}}).ok());
+  ASSERT_EQ(session->objects().size(), 2u);
+  EXPECT_EQ(session->objects()[0].measurements, 2);
+  // Bad input changes nothing.
+  const Belief before = session->objects()[0].belief;
+  Pose3 bad = X_WC;
+  bad.translation().x() = NAN;
+  EXPECT_EQ(session->Observe(bad, {{a, bottle_template, kNotOccluded, 500}}).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(session->Observe(X_WC, {{a, 1 << 20, kNotOccluded, 500}}).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(session->objects()[0].belief, before);
+  // The object more likely to be of interest is evaluated first.
+  auto next = session->NextBestView();
+  ASSERT_TRUE(next.ok());
+  if (next->kind == NextView::Kind::kMove) {
+    EXPECT_EQ(next->object_id, session->objects()[0].id);
+    EXPECT_TRUE(IsValidPose(next->X_WC));
+  }
+  // Keep answering with the same detector output until everything is decided.
+  for (int step = 0; step < 200 && next.ok() && next->kind != NextView::Kind::kDone; ++step) {
+    const Pose3 cam = next->X_WC;
+    const TrackedObject* obj = session->Find(next->object_id);
+    std::vector<ClusterObservation> seen;
+    if (obj) seen.push_back({obj->centroid_W, obj->id == 1 ? bottle_template : gastank_template, kNotOccluded, 500});
+    ASSERT_TRUE(session->Observe(cam, seen).ok());
+    next = session->NextBestView();
+  }
+  ASSERT_TRUE(next.ok());
+  EXPECT_EQ(next->kind, NextView::Kind::kDone);
+  for (const auto& o : session->objects()) EXPECT_TRUE(o.decided);
+  EXPECT_NE(session->objects()[1].decision, -1);
 }
 
 }  // namespace

@@ -159,8 +159,8 @@ double EnvelopeValue(const std::vector<Line>& lines, double b1) {
   return best;
 }
 
-Belief TwoState(double b1) {
-  Belief b;
+PomdpBelief TwoState(double b1) {
+  PomdpBelief b;
   if (b1 < 1.0) b.entries.push_back({0, 1.0 - b1});
   if (b1 > 0.0) b.entries.push_back({1, b1});
   return b;
@@ -331,7 +331,7 @@ PomdpModel RandomModel(std::uint64_t seed, bool names) {
       m.reward[a][s] = rng() % 3 == 0 ? 0.0 : -10.0 + 20.0 * u(rng);
     }
   std::vector<SparseEntry> b0 = random_row(S);
-  m.initial_belief = Belief{b0}.ToDense(S);
+  m.initial_belief = PomdpBelief{b0}.ToDense(S);
   if (names) {
     m.state_names = {"s-a", "s_b", "sc", "sD", "s5"};
     m.action_names = {"go", "look", "stop"};
@@ -417,7 +417,7 @@ TEST(UpdateBelief, TigerListenMatchesHandComputation) {
 
 TEST(UpdateBelief, PosteriorSumsToOneOnALargeModel) {
   const PomdpModel m = ActiveRecognitionLikeModel(5);
-  Belief b = Belief::FromDense(m.initial_belief);
+  PomdpBelief b = PomdpBelief::FromDense(m.initial_belief);
   RandomEngine rng = MakeEngine(9);
   for (int step = 0; step < 20; ++step) {
     const int a = static_cast<int>(rng() % 42);
@@ -440,14 +440,14 @@ TEST(UpdateBelief, PosteriorSumsToOneOnALargeModel) {
 TEST(UpdateBelief, RejectsImpossibleObservationsAndBadInput) {
   const PomdpModel m = ViewpointModel();
   // In the terminal state only "none" (2) can be seen.
-  auto r = UpdateBelief(m, Belief::PointMass(4), 0, 0);
+  auto r = UpdateBelief(m, PomdpBelief::PointMass(4), 0, 0);
   EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_EQ(UpdateBelief(m, Belief::PointMass(4), 4, 2).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(UpdateBelief(m, Belief::PointMass(4), 0, 3).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(UpdateBelief(m, Belief::PointMass(5), 0, 2).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(UpdateBelief(m, Belief{{{0, 0.5}}}, 0, 2).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(UpdateBelief(m, Belief{{{1, 0.5}, {0, 0.5}}}, 0, 2).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(UpdateBelief(m, Belief{}, 0, 2).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(UpdateBelief(m, PomdpBelief::PointMass(4), 4, 2).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(UpdateBelief(m, PomdpBelief::PointMass(4), 0, 3).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(UpdateBelief(m, PomdpBelief::PointMass(5), 0, 2).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(UpdateBelief(m, PomdpBelief{{{0, 0.5}}}, 0, 2).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(UpdateBelief(m, PomdpBelief{{{1, 0.5}, {0, 0.5}}}, 0, 2).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(UpdateBelief(m, PomdpBelief{}, 0, 2).status().code(), StatusCode::kInvalidArgument);
 }
 
 // ---------------------------------------------------------------------------
@@ -503,19 +503,19 @@ TEST(PomdpSolver, SensingModelMatchesTheHandValue) {
   EXPECT_LE(sol->lower, 6.2 + kBoundSlack);
   EXPECT_GE(sol->upper, 6.2 - kBoundSlack);
   EXPECT_NEAR(sol->lower, 6.2, 1e-5);
-  const Belief b09{{{0, 0.9}, {1, 0.1}}};
+  const PomdpBelief b09{{{0, 0.9}, {1, 0.1}}};
   EXPECT_LE(sol->policy.Value(b09), 8.0 + kBoundSlack);
   EXPECT_GE(sol->UpperValue(b09), 8.0 - kBoundSlack);
   EXPECT_NEAR(sol->policy.Value(b09), 8.0, 1e-5);
-  EXPECT_EQ(sol->policy.BestAction(Belief{{{0, 0.5}, {1, 0.5}}}), 0);  // sense
+  EXPECT_EQ(sol->policy.BestAction(PomdpBelief{{{0, 0.5}, {1, 0.5}}}), 0);  // sense
   EXPECT_EQ(sol->policy.BestAction(b09), 1);                            // declare h0
-  EXPECT_NEAR(sol->policy.Value(Belief::PointMass(2)), 0.0, 1e-9);
+  EXPECT_NEAR(sol->policy.Value(PomdpBelief::PointMass(2)), 0.0, 1e-9);
   ExpectMonotoneHistory(*sol);
 }
 
 TEST(PomdpSolver, TerminalModelWithSeveralWeightedRoots) {
   const PomdpModel m = ViewpointModel();
-  const std::vector<PomdpRoot> roots = {{Belief{{{0, 0.5}, {1, 0.5}}}, 1.0}, {Belief{{{0, 0.9}, {1, 0.1}}}, 3.0}};
+  const std::vector<PomdpRoot> roots = {{PomdpBelief{{{0, 0.5}, {1, 0.5}}}, 1.0}, {PomdpBelief{{{0, 0.9}, {1, 0.1}}}, 3.0}};
   PomdpSolverOptions options;
   options.time_budget_s = 5.0;
   options.target_gap = 1e-6;
@@ -533,7 +533,7 @@ TEST(PomdpSolver, TerminalModelWithSeveralWeightedRoots) {
   EXPECT_NEAR(sol->upper, (7.0 + 3.0 * 8.0) / 4.0, 1e-5);
   EXPECT_EQ(sol->policy.BestAction(roots[0].belief), 1);  // go to the informative viewpoint
   EXPECT_EQ(sol->policy.BestAction(roots[1].belief), 2);  // decide h0
-  EXPECT_NEAR(sol->UpperValue(Belief::PointMass(4)), 0.0, 1e-9);
+  EXPECT_NEAR(sol->UpperValue(PomdpBelief::PointMass(4)), 0.0, 1e-9);
   ExpectMonotoneHistory(*sol);
 }
 
@@ -541,7 +541,7 @@ TEST(PomdpSolver, AllowedMaskIsRespected) {
   const PomdpModel m = ViewpointModel();
   PomdpSolverOptions options;
   options.time_budget_s = 2.0;
-  auto sol = SolvePomdp(m, {{Belief{{{0, 0.5}, {1, 0.5}}}, 1.0}}, options);
+  auto sol = SolvePomdp(m, {{PomdpBelief{{{0, 0.5}, {1, 0.5}}}, 1.0}}, options);
   ASSERT_TRUE(sol.ok());
   RandomEngine rng = MakeEngine(4);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -550,7 +550,7 @@ TEST(PomdpSolver, AllowedMaskIsRespected) {
     for (int a = 0; a < 4; ++a) allowed[a] = rng() % 2 == 0;
     const double p = 0.01 + 0.98 * u(rng);
     const int v = static_cast<int>(rng() % 2);
-    const Belief b{{{2 * v, p}, {2 * v + 1, 1.0 - p}}};
+    const PomdpBelief b{{{2 * v, p}, {2 * v + 1, 1.0 - p}}};
     const int a = sol->policy.BestAction(b, allowed);
     bool any_allowed_vector = false;
     for (const AlphaVector& alpha : sol->policy.alpha_vectors) any_allowed_vector |= allowed[alpha.action];
@@ -561,22 +561,22 @@ TEST(PomdpSolver, AllowedMaskIsRespected) {
       EXPECT_TRUE(allowed[a]) << "returned disallowed action " << a;
     }
   }
-  EXPECT_EQ(sol->policy.BestAction(Belief::PointMass(0), std::vector<bool>(4, false)), -1);
-  EXPECT_EQ(sol->policy.BestAction(Belief::PointMass(0), std::vector<bool>{}), -1);
+  EXPECT_EQ(sol->policy.BestAction(PomdpBelief::PointMass(0), std::vector<bool>(4, false)), -1);
+  EXPECT_EQ(sol->policy.BestAction(PomdpBelief::PointMass(0), std::vector<bool>{}), -1);
   // Forbidding the informative viewpoint: deciding (0) beats staying forever.
   std::vector<bool> no_move1 = {true, false, true, true};
-  const int a = sol->policy.BestAction(Belief{{{0, 0.5}, {1, 0.5}}}, no_move1);
+  const int a = sol->policy.BestAction(PomdpBelief{{{0, 0.5}, {1, 0.5}}}, no_move1);
   EXPECT_NE(a, 1);
   // A belief index outside the model gives −1 / NaN, not a crash.
-  EXPECT_EQ(sol->policy.BestAction(Belief::PointMass(99)), -1);
-  EXPECT_TRUE(std::isnan(sol->policy.Value(Belief::PointMass(-1))));
+  EXPECT_EQ(sol->policy.BestAction(PomdpBelief::PointMass(99)), -1);
+  EXPECT_TRUE(std::isnan(sol->policy.Value(PomdpBelief::PointMass(-1))));
 }
 
 TEST(PomdpSolver, ActiveRecognitionSizedModelKeepsValidBounds) {
   const PomdpModel m = ActiveRecognitionLikeModel(11);
   std::vector<PomdpRoot> roots;
   for (int v : {0, 10, 20}) {
-    Belief b;
+    PomdpBelief b;
     for (int h = 0; h < 7; ++h) b.entries.push_back({v * 7 + h, 1.0 / 7});
     roots.push_back({b, 1.0});
   }
@@ -595,7 +595,7 @@ TEST(PomdpSolver, ActiveRecognitionSizedModelKeepsValidBounds) {
   RandomEngine rng = MakeEngine(2);
   for (int i = 0; i < 50; ++i) {
     const int v = static_cast<int>(rng() % 42);
-    Belief b;
+    PomdpBelief b;
     double total = 0.0;
     for (int h = 0; h < 7; ++h) {
       b.entries.push_back({v * 7 + h, 1.0 + static_cast<double>(rng() % 100)});
@@ -611,7 +611,7 @@ TEST(PomdpSolver, ActiveRecognitionSizedModelKeepsValidBounds) {
   double sum = 0.0, sum_sq = 0.0;
   for (int episode = 0; episode < kEpisodes; ++episode) {
     int state = roots[0].belief.entries[rng() % 7].index;
-    Belief b = roots[0].belief;
+    PomdpBelief b = roots[0].belief;
     double ret = 0.0, discount = 1.0;
     for (int t = 0; t < kMaxSteps && state != m.num_states - 1; ++t) {
       const int a = sol->policy.BestAction(b);
@@ -668,7 +668,7 @@ TEST(PomdpSolver, RejectsBadInput) {
   options = PomdpSolverOptions{};
   EXPECT_EQ(SolvePomdp(m, {}, options).status().code(), StatusCode::kInvalidArgument);
   EXPECT_NE(SolvePomdp(m, {{TwoState(0.5), 0.0}}, options).status().message().find("weight"), std::string::npos);
-  EXPECT_NE(SolvePomdp(m, {{Belief{{{0, 0.3}}}, 1.0}}, options).status().message().find("root 0"),
+  EXPECT_NE(SolvePomdp(m, {{PomdpBelief{{{0, 0.3}}}, 1.0}}, options).status().message().find("root 0"),
             std::string::npos);
   PomdpModel bad = m;
   bad.observation[0][0] = {{0, 0.85}};
@@ -834,8 +834,8 @@ TEST(PolicyIo, ReadsSparseVectorsAndLooseLayouts) {
   EXPECT_EQ(p->alpha_vectors[0].values, (std::vector<double>{1.5, -2.0, 0.3}));
   EXPECT_EQ(p->alpha_vectors[1].action, 0);
   EXPECT_EQ(p->alpha_vectors[1].values, (std::vector<double>{-1.0, 0.0, 7.25}));
-  EXPECT_EQ(p->BestAction(Belief::PointMass(2)), 0);
-  EXPECT_EQ(p->BestAction(Belief::PointMass(2), {false, true}), 1);
+  EXPECT_EQ(p->BestAction(PomdpBelief::PointMass(2)), 0);
+  EXPECT_EQ(p->BestAction(PomdpBelief::PointMass(2), {false, true}), 1);
 }
 
 TEST(PolicyIo, RejectsMalformedPolicies) {

@@ -1,0 +1,107 @@
+// bench/pomdp: the project's point-based solver on the POMDP of Table 5.1
+// (Handlebottle, 6 yaws + "not a Handlebottle", 42 planning viewpoints) at
+// several time budgets: the bounds on the expected discounted reward from the
+// start (−cost) and the time to a 1% gap. It also exports the POMDP in
+// Cassandra's .pomdp format (--pomdp-out FILE) so that SARSOP can solve the
+// same problem (`pomdpsol FILE`), and writes the longest run's policy as APPL
+// .policy XML (--policy-out FILE).
+//
+// Options: --json FILE, --db-cache DIR, --obs-samples N, --obs-views N,
+//          --budgets S1,S2,..., --pomdp-out FILE, --policy-out FILE, --seed S.
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <thread>
+
+#include "active_setup.h"
+#include "bench_util.h"
+#include "core/active/active_pomdp.h"
+#include "core/active/pomdp_io.h"
+
+using namespace vantage;
+using nlohmann::json;
+using bench::OrDie;
+
+namespace {
+std::string Arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == name) return argv[i + 1];
+  return fallback;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string json_path = bench::JsonPathFromArgs(argc, argv);
+  const std::string cache = Arg(argc, argv, "--db-cache", "bench-cache");
+  ObservationModelOptions obs;
+  obs.samples = std::stoi(Arg(argc, argv, "--obs-samples", "20"));
+  obs.num_fine_viewpoints = std::stoi(Arg(argc, argv, "--obs-views", "128"));
+  obs.num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const std::uint64_t seed = std::stoull(Arg(argc, argv, "--seed", "1"));
+  std::vector<double> budgets;
+  {
+    std::stringstream ss(Arg(argc, argv, "--budgets", "1,5,20,60"));
+    for (std::string item; std::getline(ss, item, ',');) budgets.push_back(std::stod(item));
+  }
+  const bench::ActiveSetup setup = bench::LoadActiveSetup(cache, obs);
+  const ObservationModel model =
+      bench::ProjectModel(setup, OrDie(HypothesisSet::Create({{"handlebottle", YawHypotheses(6)}}), "hypotheses"));
+  const ActivePomdpOptions options;
+  const PomdpModel pomdp = OrDie(BuildActivePomdp(model, options), "POMDP");
+  std::printf("POMDP: %d states, %d actions, %d observations, discount %.3f\n", pomdp.num_states, pomdp.num_actions,
+              pomdp.num_observations, pomdp.discount);
+  json out;
+  out["bench"] = "pomdp";
+  out["machine"] = bench::Machine();
+  out["model"] = {{"states", pomdp.num_states},
+                  {"actions", pomdp.num_actions},
+                  {"observations", pomdp.num_observations},
+                  {"discount", pomdp.discount}};
+  if (const std::string path = Arg(argc, argv, "--pomdp-out", ""); !path.empty()) {
+    const auto s = WritePomdpFile(pomdp, path);
+    if (!s.ok()) return std::fprintf(stderr, "bench_pomdp: %s\n", s.ToString().c_str()), 1;
+    auto back = OrDie(ParsePomdpFile(path), "re-reading the export");
+    std::printf("wrote %s (parses back: %d states)\n", path.c_str(), back.num_states);
+    out["pomdp_file"] = path;
+  }
+  json runs = json::array();
+  ActivePomdpPolicy longest;
+  for (double budget : budgets) {
+    const auto solved = OrDie(SolveActivePomdp(model, options, budget, seed), "solve");
+    const double gap = solved.upper_bound - solved.lower_bound;
+    // Time to a gap of 1% of |lower bound| from the anytime history.
+    double t_one_percent = -1;
+    for (const auto& h : solved.history)
+      if (h.upper - h.lower <= 0.01 * std::abs(h.lower)) {
+        t_one_percent = h.elapsed_s;
+        break;
+      }
+    std::printf("budget %6.1f s: used %6.1f s, bounds [%.3f, %.3f], gap %.3f (%.2f%%), %zu alpha vectors, 1%% gap at %s\n",
+                budget, solved.solve_seconds, solved.lower_bound, solved.upper_bound, gap,
+                100 * gap / std::abs(solved.lower_bound), solved.policy.alpha_vectors.size(),
+                t_one_percent < 0 ? "not reached" : (std::to_string(t_one_percent) + " s").c_str());
+    json history = json::array();
+    for (const auto& h : solved.history) history.push_back({h.elapsed_s, h.lower, h.upper});
+    runs.push_back({{"budget_s", budget},
+                    {"seconds", solved.solve_seconds},
+                    {"lower", solved.lower_bound},
+                    {"upper", solved.upper_bound},
+                    {"gap", gap},
+                    {"alpha_vectors", solved.policy.alpha_vectors.size()},
+                    {"time_to_1pct_gap_s", t_one_percent},
+                    {"history", history}});
+    longest = solved;
+  }
+  out["runs"] = runs;
+  if (const std::string path = Arg(argc, argv, "--policy-out", ""); !path.empty()) {
+    const auto s = SaveActivePolicy(longest, path);
+    if (!s.ok()) return std::fprintf(stderr, "bench_pomdp: %s\n", s.ToString().c_str()), 1;
+    std::printf("wrote %s\n", path.c_str());
+  }
+  if (!json_path.empty()) {
+    std::ofstream f(json_path);
+    f << out.dump(2) << "\n";
+    std::printf("wrote %s\n", json_path.c_str());
+  }
+  return 0;
+}

@@ -1,0 +1,172 @@
+#include "core/active/active_pomdp.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "core/active/pomdp_io.h"
+
+namespace vantage {
+
+Status ActivePomdpOptions::Validate() const {
+  if (!(discount > 0 && discount < 1)) return InvalidArgument("pomdp.discount must be in (0, 1)");
+  if (!(revisit_penalty >= 0) || !std::isfinite(revisit_penalty))
+    return InvalidArgument("pomdp.revisit_penalty must be finite and >= 0");
+  if (!(min_root_probability >= 0 && min_root_probability < 1))
+    return InvalidArgument("pomdp.min_root_probability must be in [0, 1)");
+  return Status::Ok();
+}
+
+Result<PomdpModel> BuildActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options) {
+  VANTAGE_RETURN_IF_ERROR(options.Validate());
+  const PlanningViews& views = model.views();
+  const HypothesisSet& hyps = model.hypotheses();
+  const int X = views.size(), M = hyps.size(), Z = model.num_observations();
+  const int terminal = X * M, decided = Z;
+  PomdpModel p;
+  p.num_states = X * M + 1;
+  p.num_actions = X + M;
+  p.num_observations = Z + 1;
+  p.discount = options.discount;
+  p.transition.assign(p.num_actions, std::vector<std::vector<SparseEntry>>(p.num_states));
+  p.observation.assign(p.num_actions, std::vector<std::vector<SparseEntry>>(p.num_states));
+  p.reward.assign(p.num_actions, std::vector<double>(p.num_states, 0.0));
+  for (int x = 0; x < X; ++x)
+    for (int h = 0; h < M; ++h) p.state_names.push_back("v" + std::to_string(x) + "_" + hyps.hypothesis(h).name);
+  p.state_names.push_back("done");
+  for (int x = 0; x < X; ++x) p.action_names.push_back("move_v" + std::to_string(x));
+  for (int h = 0; h < M; ++h) p.action_names.push_back("decide_" + hyps.hypothesis(h).name);
+  for (int z = 0; z < Z; ++z) p.observation_names.push_back(model.space().Name(z));
+  p.observation_names.push_back("decided");
+  for (auto& n : p.state_names)
+    for (char& c : n)
+      if (c == '@' || c == '=' || c == ',') c = '_';
+  for (auto& n : p.action_names)
+    for (char& c : n)
+      if (c == '@' || c == '=' || c == ',') c = '_';
+  for (auto& n : p.observation_names)
+    for (char& c : n)
+      if (c == '/' || c == '-') c = '_';
+
+  for (int a = 0; a < p.num_actions; ++a) {
+    p.transition[a][terminal] = {{terminal, 1.0}};
+    p.observation[a][terminal] = {{decided, 1.0}};
+  }
+  for (int x = 0; x < X; ++x)
+    for (int h = 0; h < M; ++h) {
+      const int s = x * M + h;
+      for (int x2 = 0; x2 < X; ++x2) {
+        const int s2 = x2 * M + h;
+        p.transition[x2][s] = {{s2, 1.0}};
+        p.reward[x2][s] = -(views.MoveCost(x, x2) + (x2 == x ? options.revisit_penalty : 0.0));
+      }
+      for (int d = 0; d < M; ++d) {
+        p.transition[X + d][s] = {{terminal, 1.0}};
+        p.reward[X + d][s] = -hyps.DecisionCost(d, h);
+      }
+    }
+  // Observations on arriving at (x', h) by a move; decisions only reach the terminal state.
+  for (int x2 = 0; x2 < X; ++x2)
+    for (int h = 0; h < M; ++h) {
+      const auto& row = model.PlanningTable(x2)[h];
+      std::vector<SparseEntry> obs;
+      double sum = 0;
+      for (int z = 0; z < Z; ++z) sum += row[z];
+      for (int z = 0; z < Z; ++z) obs.push_back({z, row[z] / sum});  // renormalised in double
+      p.observation[x2][x2 * M + h] = obs;
+      for (int a = 0; a < p.num_actions; ++a)
+        if (a != x2 && p.observation[a][x2 * M + h].empty()) p.observation[a][x2 * M + h] = {{decided, 1.0}};
+    }
+  // Rows of states an action cannot reach still need a distribution.
+  for (int a = 0; a < p.num_actions; ++a)
+    for (int s = 0; s < p.num_states; ++s)
+      if (p.observation[a][s].empty()) p.observation[a][s] = {{decided, 1.0}};
+  p.initial_belief.assign(p.num_states, 0.0);
+  for (int x = 0; x < X; ++x)
+    for (int h = 0; h < M; ++h) p.initial_belief[x * M + h] = 1.0 / (X * M);
+  VANTAGE_RETURN_IF_ERROR(p.Validate());
+  return p;
+}
+
+PomdpBelief ActiveBelief(int view, const Belief& belief) {
+  PomdpBelief b;
+  const int M = static_cast<int>(belief.size());
+  for (int h = 0; h < M; ++h)
+    if (belief[h] > 0) b.entries.push_back({view * M + h, belief[h]});
+  return b;
+}
+
+Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options,
+                                           double seconds, std::uint64_t seed) {
+  VANTAGE_ASSIGN_OR_RETURN(PomdpModel pomdp, BuildActivePomdp(model, options));
+  const int X = model.views().size(), M = model.hypotheses().size(), Z = model.num_observations();
+  std::vector<PomdpRoot> roots;
+  const Belief prior = UniformBelief(M);
+  for (int x = 0; x < X; ++x)
+    for (int z = 0; z < Z; ++z) {
+      const auto l = model.PlanningLikelihoods(x, z);
+      double pz = 0;
+      for (int h = 0; h < M; ++h) pz += prior[h] * l[h];
+      if (pz < options.min_root_probability) continue;
+      VANTAGE_ASSIGN_OR_RETURN(Belief post, BayesUpdate(prior, l));
+      roots.push_back({ActiveBelief(x, post), pz / X});
+    }
+  PomdpSolverOptions so;
+  so.time_budget_s = seconds;
+  so.seed = seed;
+  so.target_gap = 1e-2;
+  VANTAGE_ASSIGN_OR_RETURN(PomdpSolution sol, SolvePomdp(pomdp, roots, so));
+  ActivePomdpPolicy out;
+  out.policy = std::move(sol.policy);
+  out.num_views = X;
+  out.num_hypotheses = M;
+  out.lower_bound = sol.lower;
+  out.upper_bound = sol.upper;
+  out.history = std::move(sol.history);
+  out.solve_seconds = sol.elapsed_s;
+  return out;
+}
+
+Status SaveActivePolicy(const ActivePomdpPolicy& policy, const std::string& path) {
+  return WritePolicyFile(policy.policy, path, "vantage-active");
+}
+
+Result<ActivePomdpPolicy> LoadActivePolicy(const ObservationModel& model, const std::string& path) {
+  const int X = model.views().size(), M = model.hypotheses().size();
+  VANTAGE_ASSIGN_OR_RETURN(PomdpPolicy p, ReadPolicyFile(path, X * M + 1));
+  for (const auto& a : p.alpha_vectors)
+    if (a.action < 0 || a.action >= X + M)
+      return InvalidArgument("policy '" + path + "' has action " + std::to_string(a.action) + "; the model has " +
+                             std::to_string(X + M));
+  ActivePomdpPolicy out;
+  out.policy = std::move(p);
+  out.num_views = X;
+  out.num_hypotheses = M;
+  return out;
+}
+
+namespace {
+class NonMyopicPolicy final : public ViewPolicy {
+ public:
+  NonMyopicPolicy(const ObservationModel& m, const ActivePomdpPolicy& p) : model_(m), policy_(p) {}
+  PolicyKind kind() const override { return PolicyKind::kNonMyopic; }
+  PolicyAction Next(const PolicyInput& in, RandomEngine&) const override {
+    const int X = policy_.num_views, M = policy_.num_hypotheses;
+    std::vector<bool> allowed(X + M, true);
+    for (int x = 0; x < X; ++x) allowed[x] = !(*in.visited)[x];
+    const int a = policy_.policy.BestAction(ActiveBelief(in.view, *in.belief), allowed);
+    if (a < 0) return DecideNow(model_, *in.belief);
+    if (a >= X) return {true, -1, a - X};
+    return {false, a, -1};
+  }
+
+ private:
+  const ObservationModel& model_;
+  const ActivePomdpPolicy& policy_;
+};
+}  // namespace
+
+std::unique_ptr<ViewPolicy> MakeNonMyopicPolicy(const ObservationModel& model, const ActivePomdpPolicy& policy) {
+  return std::make_unique<NonMyopicPolicy>(model, policy);
+}
+
+}  // namespace vantage

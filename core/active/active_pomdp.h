@@ -1,0 +1,69 @@
+#pragma once
+// The active hypothesis-testing POMDP of dissertation sec. 5.5 and the
+// non-myopic view policy that looks it up online.
+//
+// States (x, h) for planning viewpoint x and hypothesis h, index x·M + h, and
+// one terminal state (index X·M) reached by deciding. Actions: move to
+// viewpoint x' and measure there (a = x'), or decide hypothesis h
+// (a = X + h). Observations: the VP-Tree observations z of sec. 5.4
+// (observation model with ψ = none, as the dissertation plans), plus one
+// "decided" observation emitted on reaching the terminal state. Rewards are
+// negative costs:
+//   move x → x':  −d(x, x') = −(gcd + d0)                       (eq. 5.7)
+//   decide ĥ in state (x, h):  −λ j_D(ĥ, h)
+//   terminal: 0 under every action (self-loop).
+// Measuring again at the same viewpoint is priced at d0 + `revisit_penalty`
+// so that the solved policy does not count on repeated looks at one view;
+// online the policy is also forbidden to revisit (eq. 5.4). The discount
+// γ < 1 is a solver requirement (the dissertation's problem is undiscounted).
+//
+// Roots of the offline solve: for every starting viewpoint x and observation
+// z, the belief after the first measurement, T(p0, x, z), weighted by
+// P(z | x, p0) / X. The reported bound is the expected value at the start.
+
+#include <memory>
+#include <string>
+
+#include "core/active/observation_model.h"
+#include "core/active/policies.h"
+#include "core/active/pomdp.h"
+#include "core/active/pomdp_solver.h"
+
+namespace vantage {
+
+struct ActivePomdpOptions {
+  double discount = 0.99;
+  double revisit_penalty = 10.0;     // extra cost of measuring at the current viewpoint again
+  double min_root_probability = 1e-4;  // first observations rarer than this are not roots
+  Status Validate() const;
+};
+
+Result<PomdpModel> BuildActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options = {});
+
+struct ActivePomdpPolicy {
+  PomdpPolicy policy;
+  int num_views = 0;
+  int num_hypotheses = 0;
+  double lower_bound = 0;  // expected discounted reward from the start (−cost), at the end of the solve
+  double upper_bound = 0;
+  std::vector<PomdpBoundsSample> history;
+  double solve_seconds = 0;
+};
+
+// Builds and solves the POMDP (anytime: `seconds` of wall clock at most).
+Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options,
+                                           double seconds, std::uint64_t seed = 0);
+
+// Policies beside the database: APPL .policy XML of the alpha vectors.
+Status SaveActivePolicy(const ActivePomdpPolicy& policy, const std::string& path);
+// INVALID_ARGUMENT when the file's vectors do not fit the model's state count.
+Result<ActivePomdpPolicy> LoadActivePolicy(const ObservationModel& model, const std::string& path);
+
+// The POMDP belief of (viewpoint, hypothesis belief).
+PomdpBelief ActiveBelief(int view, const Belief& belief);
+
+// Non-myopic view planning (NVP): the allowed action (unvisited viewpoint or
+// decision) of the best alpha vector at (x, p). `policy` must outlive it.
+std::unique_ptr<ViewPolicy> MakeNonMyopicPolicy(const ObservationModel& model, const ActivePomdpPolicy& policy);
+
+}  // namespace vantage
