@@ -11,7 +11,11 @@
 //                      alone, + grouping, + ICP, + verification; stage times.
 //   --part scaling     VP-Tree query time against database size (5, 10, 21
 //                      models) and brute-force descriptor matching.
-//   --part all         everything (default).
+//   --part baseline    PCL's classic pipeline (SHOT, brute-force matching
+//                      against every template, grouping, ICP; no VP-Tree)
+//                      against the VP-Tree on the first --baseline-scenes N
+//                      (10) scenes; not part of "all" (seconds per cluster).
+//   --part all         everything else (default).
 // Options: --json FILE, --db-cache DIR (trained databases are cached there),
 //          --smoothing M (surface smoothing radius of the features, metres),
 //          --scenes N (default 50), --quick (fewer queries and scenes).
@@ -139,6 +143,7 @@ json ConfusionJson(const ClassificationRun& r, const ObjectDatabase& objects) {
 struct StageConfig {
   const char* name;
   bool grouping, icp, verification;
+  bool vp_tree = true;  // false: PCL's classic pipeline (brute-force matching against every template)
 };
 
 struct SceneStats {
@@ -175,17 +180,25 @@ double RotationErrorDeg(const ModelRecord& m, const Pose3& a, const Pose3& b) {
   return RotationAngle(a.linear(), b.linear()) * 180 / M_PI;
 }
 
-json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const ObjectDatabase& objects, int num_scenes) {
-  const std::vector<StageConfig> configs = {{"vp_tree", false, false, false},
-                                            {"+grouping", true, false, false},
-                                            {"+icp", true, true, false},
-                                            {"+verification", true, true, true}};
+const std::vector<StageConfig> kStageConfigs = {{"vp_tree", false, false, false},
+                                               {"+grouping", true, false, false},
+                                               {"+icp", true, true, false},
+                                               {"+verification", true, true, true}};
+// The baseline: the same stages without the VP-Tree, against the tree.
+const std::vector<StageConfig> kBaselineConfigs = {{"vp_tree+grouping+icp", true, true, false, true},
+                                                   {"classic:grouping+icp", true, true, false, false},
+                                                   {"vp_tree+grouping+icp+verification", true, true, true, true},
+                                                   {"classic:grouping+icp+verification", true, true, true, false}};
+
+json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const ObjectDatabase& objects, int num_scenes,
+               const std::vector<StageConfig>& configs) {
   std::vector<std::unique_ptr<Recognizer>> recognizers;
   for (const auto& c : configs) {
     RecognizerOptions o;
     o.use_grouping = c.grouping;
     o.use_icp = c.icp;
     o.use_verification = c.verification;
+    o.use_vp_tree = c.vp_tree;
     recognizers.push_back(Recognizer::Create(db, objects, o).value());
   }
   std::vector<SceneStats> stats(configs.size());
@@ -376,7 +389,12 @@ int main(int argc, char** argv) {
   }
   if (all || part == "scenes") {
     std::printf("\ncluttered scenes (%d)\n", num_scenes);
-    out["scenes"] = RunScenes(db, objects, num_scenes);
+    out["scenes"] = RunScenes(db, objects, num_scenes, kStageConfigs);
+  }
+  if (part == "baseline") {  // not in "all": brute-force matching takes seconds per cluster
+    const int n = std::stoi(Arg(argc, argv, "--baseline-scenes", "10"));
+    std::printf("\nbaseline: PCL's classic pipeline (no VP-Tree) against the VP-Tree, %d scenes\n", n);
+    out["baseline"] = RunScenes(db, objects, n, kBaselineConfigs);
   }
   if (all || part == "scaling") out["scaling"] = RunScaling(cache, quick ? 20 : 100);
 

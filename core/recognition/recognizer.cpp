@@ -1,5 +1,6 @@
 #include "core/recognition/recognizer.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace vantage {
@@ -57,6 +58,23 @@ FeatureOptions Recognizer::QueryFeatureOptions() const {
   return f;
 }
 
+std::vector<VpTemplateMatch> Recognizer::RankTemplatesByMatches(const Eigen::MatrixXf& descriptors) const {
+  // Score in the VP-Tree's range [0, 2], lower is better: 2 (1 − matches / features).
+  std::vector<VpTemplateMatch> all;
+  const auto& templates = db_->templates();
+  const double n = std::max<Eigen::Index>(1, descriptors.rows());
+  for (size_t i = 0; i < templates.size(); ++i) {
+    const auto corrs = MatchDescriptors(templates[i].features.descriptors, descriptors, options_.max_descriptor_distance_sq);
+    all.push_back({static_cast<int>(i), templates[i].model_index, templates[i].view_index,
+                   2.0 * (1.0 - static_cast<double>(corrs.size()) / n)});
+  }
+  const size_t k = std::min<size_t>(all.size(), static_cast<size_t>(options_.top_templates));
+  std::partial_sort(all.begin(), all.begin() + k, all.end(),
+                    [](const VpTemplateMatch& a, const VpTemplateMatch& b) { return a.score < b.score; });
+  all.resize(k);
+  return all;
+}
+
 Result<ClusterRanking> Recognizer::Classify(const std::vector<Eigen::Vector3f>& points, int top_k) const {
   if (top_k < 1) return InvalidArgument("classify: top_k must be >= 1");
   ClusterRanking out;
@@ -111,7 +129,11 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     cr.num_features = f.size();
     result.times.features_ms += Ms(t);
     t = std::chrono::steady_clock::now();
-    VANTAGE_ASSIGN_OR_RETURN(cr.ranking, db_->tree().Query(f.descriptors, options_.top_templates));
+    if (options_.use_vp_tree) {
+      VANTAGE_ASSIGN_OR_RETURN(cr.ranking, db_->tree().Query(f.descriptors, options_.top_templates));
+    } else {
+      cr.ranking = RankTemplatesByMatches(f.descriptors);
+    }
     result.times.vp_tree_ms += Ms(t);
 
     // ICP runs on an even subset of the cluster: enough points to constrain

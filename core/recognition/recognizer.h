@@ -30,6 +30,10 @@ struct RecognizerOptions {
   int icp_max_points = 800;              // cluster points used by ICP (an even subset)
   int feature_threads = 2;               // OpenMP threads for normals and descriptors of a query
   float max_descriptor_distance_sq = 0.25f;  // SHOT descriptors are unit length
+  // false: the classic pipeline without the VP-Tree (PCL's correspondence
+  // grouping tutorial): every template's descriptors are matched by brute
+  // force and the templates with the most matches are kept. For baselines.
+  bool use_vp_tree = true;
   bool use_grouping = true;
   bool use_icp = true;
   bool use_verification = true;
@@ -96,6 +100,7 @@ class Recognizer {
  private:
   Recognizer() = default;
   FeatureOptions QueryFeatureOptions() const;
+  std::vector<VpTemplateMatch> RankTemplatesByMatches(const Eigen::MatrixXf& descriptors) const;
   std::shared_ptr<const RecognitionDatabase> db_;
   RecognizerOptions options_;
   std::unique_ptr<Renderer> renderer_;
