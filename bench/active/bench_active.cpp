@@ -15,7 +15,8 @@
 //
 // Options: --json FILE, --db-cache DIR, --obs-samples N (20 in the
 // dissertation), --obs-views N (128), --scenes-per-hypothesis N, --starts N,
-// --pomdp-seconds S, --seed S.
+// --pomdp-seconds S, --seed S, --trace (print
+// the first episode of every scene).
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -170,7 +171,7 @@ std::vector<std::vector<ViewObservation>> ObserveScenes(const std::vector<SimSce
 }
 
 json RunPolicy(const ViewPolicy& policy, const ObservationModel& model, const std::vector<SimScene>& scenes,
-               const std::vector<std::vector<ViewObservation>>& observed, int starts, std::uint64_t seed) {
+               const std::vector<std::vector<ViewObservation>>& observed, int starts, std::uint64_t seed, bool trace) {
   const HypothesisSet& hyps = model.hypotheses();
   const int n = hyps.size();
   std::vector<std::vector<int>> predicted(n, std::vector<int>(n, 0));
@@ -188,6 +189,14 @@ json RunPolicy(const ViewPolicy& policy, const ObservationModel& model, const st
         return Measurement{o.z, o.psi, model.Likelihoods(o.z, model.views().direction_W(x), X_WC.linear(), o.psi)};
       };
       Episode e = OrDie(RunEpisode(model, policy, start, measure, s.truth, rng), "episode");
+      if (trace && k == 0) {
+        std::printf("    scene %zu (truth %s), start %d:", si, hyps.hypothesis(s.truth).name.c_str(), start);
+        for (const auto& step : e.steps)
+          std::printf(" [v%d z=%s psi=%s p_true=%.2f max=%.2f]", step.view, model.space().Name(step.z).c_str(),
+                      OcclusionStateName(step.psi).c_str(), step.belief[s.truth],
+                      *std::max_element(step.belief.begin(), step.belief.end()));
+        std::printf(" -> %s\n", hyps.hypothesis(e.decision).name.c_str());
+      }
       for (const auto& step : e.steps) psi_occluded += step.psi != kNotOccluded, ++psi_total;
       predicted[s.truth][e.decision]++;
       measurements[s.truth].Add(static_cast<double>(e.steps.size()));
@@ -239,6 +248,7 @@ int main(int argc, char** argv) {
   const int starts = std::stoi(Arg(argc, argv, "--starts", "50"));
   const double pomdp_seconds = std::stod(Arg(argc, argv, "--pomdp-seconds", "60"));
   const std::uint64_t seed = std::stoull(Arg(argc, argv, "--seed", "1"));
+  const bool trace = bench::HasFlag(argc, argv, "--trace");
   ObservationModelOptions obs;
   obs.samples = std::stoi(Arg(argc, argv, "--obs-samples", "20"));
   obs.num_fine_viewpoints = std::stoi(Arg(argc, argv, "--obs-views", "128"));
@@ -311,7 +321,7 @@ int main(int argc, char** argv) {
     }
     json policies = json::array();
     for (const ViewPolicy* p : {stat.get(), rnd.get(), gmi.get(), nonmyopic.get()})
-      policies.push_back(RunPolicy(*p, model, scenes, observed, starts, seed));
+      policies.push_back(RunPolicy(*p, model, scenes, observed, starts, seed, trace));
     out["table_5_1"] = {{"scenes", scenes.size()},
                         {"starts_per_scene", starts},
                         {"observation_model",

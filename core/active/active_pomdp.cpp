@@ -1,6 +1,8 @@
 #include "core/active/active_pomdp.h"
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
 #include <cmath>
 
 #include "core/active/pomdp_io.h"
@@ -153,9 +155,20 @@ class NonMyopicPolicy final : public ViewPolicy {
     const int X = policy_.num_views, M = policy_.num_hypotheses;
     std::vector<bool> allowed(X + M, true);
     for (int x = 0; x < X; ++x) allowed[x] = !(*in.visited)[x];
-    const int a = policy_.policy.BestAction(ActiveBelief(in.view, *in.belief), allowed);
-    if (a < 0) return DecideNow(model_, *in.belief);
-    if (a >= X) return {true, -1, a - X};
+    // Deciding is terminal, so its value is exact: −min_d λ E[j_D(d, ·)].
+    // Moves are valued by their best alpha vector (a lower bound). Pruning
+    // keeps vectors that are best somewhere, not best among the allowed
+    // actions, so the decision is compared explicitly.
+    double decide_cost = 0;
+    const int decision = model_.hypotheses().BestDecision(*in.belief, &decide_cost);
+    std::fill(allowed.begin() + X, allowed.end(), false);
+    const PomdpBelief b = ActiveBelief(in.view, *in.belief);
+    const int a = policy_.policy.BestAction(b, allowed);
+    if (a < 0) return {true, -1, decision};
+    double move_value = -std::numeric_limits<double>::infinity();
+    for (const auto& alpha : policy_.policy.alpha_vectors)
+      if (alpha.action == a) move_value = std::max(move_value, b.Dot(alpha.values));
+    if (-decide_cost >= move_value) return {true, -1, decision};
     return {false, a, -1};
   }
 

@@ -329,6 +329,9 @@ Status ObservationModelProjection::Validate() const {
   if (!(pseudo_count > 0) || !std::isfinite(pseudo_count))
     return InvalidArgument("observation model: pseudo_count must be > 0 (no likelihood may be zero)");
   if (clutter_yaws < 1) return InvalidArgument("observation model: clutter_yaws must be >= 1");
+  if (view_neighbours < 0) return InvalidArgument("observation model: view_neighbours must be >= 0");
+  if (!(neighbour_weight >= 0) || !std::isfinite(neighbour_weight))
+    return InvalidArgument("observation model: neighbour_weight must be finite and >= 0");
   return Status::Ok();
 }
 
@@ -354,19 +357,36 @@ Result<ObservationModel> ObservationModel::Create(std::shared_ptr<const NominalO
   const int nz = om.space_.size();
   const auto& nm = *om.nominal_;
   const int n_samples = nm.samples();
-  om.histograms_.resize(static_cast<size_t>(nm.num_views()) * nm.num_models() * kNumOcclusionStates);
-  for (int v = 0; v < nm.num_views(); ++v)
+  // Nearest fine viewpoints of every fine viewpoint, for pooling.
+  const int n_views = nm.num_views();
+  const int k_near = std::min(projection.view_neighbours, n_views - 1);
+  std::vector<std::vector<int>> near(n_views);
+  for (int v = 0; v < n_views; ++v) {
+    std::vector<std::pair<double, int>> by_angle;
+    for (int u = 0; u < n_views; ++u)
+      if (u != v) by_angle.push_back({-nm.view_direction_O(v).dot(nm.view_direction_O(u)), u});
+    std::partial_sort(by_angle.begin(), by_angle.begin() + k_near, by_angle.end());
+    for (int i = 0; i < k_near; ++i) near[v].push_back(by_angle[i].second);
+  }
+  om.histograms_.resize(static_cast<size_t>(n_views) * nm.num_models() * kNumOcclusionStates);
+  for (int v = 0; v < n_views; ++v)
     for (int m = 0; m < nm.num_models(); ++m)
       for (int psi = 0; psi < kNumOcclusionStates; ++psi) {
         std::vector<float> hist(nz, static_cast<float>(projection.pseudo_count));
-        for (int k = 0; k < n_samples; ++k) {
-          const int t = nm.TopTemplate(v, m, psi, k);
-          if (t >= static_cast<int>(db.templates().size()))
-            return DataLoss("observation model: template index " + std::to_string(t) + " is not in the database");
-          hist[om.space_.FromTemplate(t)] += 1.0f;
-        }
-        const float total = static_cast<float>(n_samples + projection.pseudo_count * nz);
-        for (float& x : hist) x /= total;
+        double total = projection.pseudo_count * nz;
+        auto add_counts = [&](int view, double weight) -> Status {
+          for (int k = 0; k < n_samples; ++k) {
+            const int t = nm.TopTemplate(view, m, psi, k);
+            if (t >= static_cast<int>(db.templates().size()))
+              return DataLoss("observation model: template index " + std::to_string(t) + " is not in the database");
+            hist[om.space_.FromTemplate(t)] += static_cast<float>(weight);
+            total += weight;
+          }
+          return Status::Ok();
+        };
+        VANTAGE_RETURN_IF_ERROR(add_counts(v, 1.0));
+        for (int u : near[v]) VANTAGE_RETURN_IF_ERROR(add_counts(u, projection.neighbour_weight));
+        for (float& x : hist) x = static_cast<float>(x / total);
         om.histograms_[(static_cast<size_t>(v) * nm.num_models() + m) * kNumOcclusionStates + psi] = std::move(hist);
       }
   std::vector<bool> of_interest(nm.num_models(), false);

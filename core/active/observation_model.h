@@ -25,7 +25,8 @@
 //  4. h(z | x, α, θ, ψ) = h°(z | v, α, ψ_v).
 // The "not of interest" hypothesis averages h° over the models not of
 // interest and over `clutter_yaws` yaws (upright objects of unknown yaw).
-// Histograms are smoothed with a pseudo-count so no likelihood is zero.
+// Histograms pool neighbouring fine viewpoints and are smoothed with a
+// pseudo-count so no likelihood is zero (ObservationModelProjection).
 
 #include <cstdint>
 #include <functional>
@@ -130,9 +131,15 @@ class ObservationSpace {
   std::vector<int> class_models_;
 };
 
+// How h° becomes histograms: the counts of fine viewpoint v are pooled with
+// `neighbour_weight` times those of its `view_neighbours` nearest fine
+// viewpoints (the detector changes little over ~15°, and few samples per view
+// are noisy), then `pseudo_count` is added to every bin so no likelihood is 0.
 struct ObservationModelProjection {
-  double pseudo_count = 0.1;  // added to every histogram bin before normalising
-  int clutter_yaws = 12;      // yaws averaged for the "not of interest" hypothesis
+  double pseudo_count = 0.01;    // per bin, in samples
+  int view_neighbours = 4;
+  double neighbour_weight = 0.5;
+  int clutter_yaws = 12;         // yaws averaged for the "not of interest" hypothesis
   Status Validate() const;
 };
 

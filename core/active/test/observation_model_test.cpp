@@ -256,6 +256,15 @@ TEST(ActivePomdp, NonMyopicPolicyNeverRevisitsAndBeatsStaticOnItsOwnModel) {
   auto solved = SolveActivePomdp(model, ActivePomdpOptions{}, 5.0, 1);
   ASSERT_TRUE(solved.ok()) << solved.status().ToString();
   EXPECT_LE(solved->lower_bound, solved->upper_bound + 1e-9);
+  // Certain of a hypothesis, the policy decides it at once (value 0).
+  const int X = model.views().size(), M = model.hypotheses().size();
+  for (int x = 0; x < X; x += 10)
+    for (int h = 0; h < M; ++h) {
+      Belief certain(M, 0.0);
+      certain[h] = 1.0;
+      EXPECT_EQ(solved->policy.BestAction(ActiveBelief(x, certain)), X + h) << "x=" << x << " h=" << h;
+      EXPECT_NEAR(solved->policy.Value(ActiveBelief(x, certain)), 0.0, 1e-9);
+    }
   const auto nvp = MakeNonMyopicPolicy(model, *solved);
   const auto stat = MakeStaticPolicy(model);
   RandomEngine rng = MakeEngine(2);
