@@ -3,7 +3,8 @@
 
 # The recognition service as a library (translation proto <-> core, the
 # database loader, metrics), so tests can link it.
-add_library(vantage_recognition_service status_mapping.cpp database_loader.cpp metrics.cpp recognition_service.cpp)
+add_library(vantage_recognition_service status_mapping.cpp proto_convert.cpp database_loader.cpp metrics.cpp
+            recognition_service.cpp)
 target_link_libraries(vantage_recognition_service
   PUBLIC vantage_recognition vantage_proto gRPC::grpc++
   PRIVATE prometheus-cpp::pull spdlog::spdlog)
@@ -12,3 +13,4 @@ add_executable(vantage-recognition recognition_main.cpp)
 target_link_libraries(vantage-recognition PRIVATE vantage_recognition_service gRPC::grpc++_reflection
                       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS vantage-recognition RUNTIME DESTINATION bin)
+

@@ -173,15 +173,16 @@ Result<std::string> FileId(const std::string& path) {
 Result<std::shared_ptr<const LoadedDatabase>> LoadOrTrainDatabase(const DatabaseSource& source,
                                                                   LoadProgress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
-  ObjectDatabase storage;
-  const ObjectDatabase* objects = &ObjectDatabase::Builtin();
+  // The built-in database is a static: shared without owning it.
+  std::shared_ptr<const ObjectDatabase> objects_owner(std::shared_ptr<const ObjectDatabase>(), &ObjectDatabase::Builtin());
   if (!source.models_dir.empty()) {
     MeshImportOptions mo;
     mo.scale = source.models_scale;
-    VANTAGE_ASSIGN_OR_RETURN(storage, LoadObjectDirectory(source.models_dir, mo));
+    VANTAGE_ASSIGN_OR_RETURN(ObjectDatabase storage, LoadObjectDirectory(source.models_dir, mo));
     if (storage.size() == 0) return NotFound("--models: no mesh files in '" + source.models_dir + "'");
-    objects = &storage;
+    objects_owner = std::make_shared<const ObjectDatabase>(std::move(storage));
   }
+  const ObjectDatabase* objects = objects_owner.get();
   spdlog::info("object models: {} from {}", objects->size(),
                source.models_dir.empty() ? std::string("the built-in database") : "'" + source.models_dir + "'");
 
@@ -258,6 +259,7 @@ Result<std::shared_ptr<const LoadedDatabase>> LoadOrTrainDatabase(const Database
   }
   loaded->recognizer = std::move(recognizer).value();
   loaded->models = Summaries(*loaded->database, *objects);
+  loaded->objects = std::move(objects_owner);
   loaded->load_seconds = SecondsSince(t0);
   return std::shared_ptr<const LoadedDatabase>(std::move(loaded));
 }

@@ -38,6 +38,10 @@ struct ModelSummary {
 struct LoadedDatabase {
   std::shared_ptr<const RecognitionDatabase> database;
   std::unique_ptr<Recognizer> recognizer;
+  // The object models (meshes) the database was checked against: the built-in
+  // database or the loaded --models directory (the session server renders
+  // them to learn its observation model).
+  std::shared_ptr<const ObjectDatabase> objects;
   std::vector<ModelSummary> models;  // in database order
   std::string id;                    // "fnv1a64:<16 hex digits>" of the database file
   std::string origin;                // where it came from, for the log

@@ -17,6 +17,11 @@ namespace {
 // Seconds: 1 ms .. ~30 s, roughly x2.5 per bucket.
 const prometheus::Histogram::BucketBoundaries kLatencyBuckets = {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1,
                                                                  0.25,  0.5,    1.0,   2.5,  5.0,   10.0, 30.0};
+// Seconds: 10 µs .. ~60 s, for the session server, whose NextBestView and
+// GetBelief take microseconds and whose CreateSession may solve a POMDP.
+const prometheus::Histogram::BucketBoundaries kSessionLatencyBuckets = {
+    0.00001, 0.000025, 0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025,
+    0.05,    0.1,      0.25,    0.5,    1.0,     2.5,    5.0,   10.0,   30.0,  60.0};
 
 }  // namespace
 
@@ -30,7 +35,26 @@ struct Metrics::Families {
   prometheus::Histogram* stage[6];
 };
 
-Metrics::Metrics() : registry_(std::make_shared<prometheus::Registry>()), f_(std::make_unique<Families>()) {
+MetricsEndpoint::MetricsEndpoint() : registry_(std::make_shared<prometheus::Registry>()) {}
+MetricsEndpoint::~MetricsEndpoint() = default;
+
+Status MetricsEndpoint::Serve(const std::string& listen) {
+  try {
+    exposer_ = std::make_unique<prometheus::Exposer>(listen, 1);
+  } catch (const std::exception& e) {
+    return InvalidArgument("--metrics-listen: cannot serve metrics on '" + listen + "': " + e.what());
+  }
+  exposer_->RegisterCollectable(registry_);
+  return Status::Ok();
+}
+
+int MetricsEndpoint::port() const {
+  if (!exposer_) return 0;
+  const auto ports = exposer_->GetListeningPorts();
+  return ports.empty() ? 0 : ports.front();
+}
+
+Metrics::Metrics() : f_(std::make_unique<Families>()) {
   using namespace prometheus;
   f_->requests = &BuildCounter()
                       .Name("vantage_recognition_requests_total")
@@ -70,22 +94,6 @@ Metrics::Metrics() : registry_(std::make_shared<prometheus::Registry>()), f_(std
 
 Metrics::~Metrics() = default;
 
-Status Metrics::Serve(const std::string& listen) {
-  try {
-    exposer_ = std::make_unique<prometheus::Exposer>(listen, 1);
-  } catch (const std::exception& e) {
-    return InvalidArgument("--metrics-listen: cannot serve metrics on '" + listen + "': " + e.what());
-  }
-  exposer_->RegisterCollectable(registry_);
-  return Status::Ok();
-}
-
-int Metrics::port() const {
-  if (!exposer_) return 0;
-  const auto ports = exposer_->GetListeningPorts();
-  return ports.empty() ? 0 : ports.front();
-}
-
 void Metrics::RecordRequest(const std::string& rpc, grpc::StatusCode code, double seconds) {
   f_->requests->Add({{"rpc", rpc}, {"code", GrpcCodeName(code)}}).Increment();
   f_->latency->Add({{"rpc", rpc}}, kLatencyBuckets).Observe(seconds);
@@ -104,5 +112,72 @@ void Metrics::SetDatabase(bool ready, double load_seconds, int templates) {
   f_->templates->Set(templates);
 }
 
+struct SessionMetrics::Families {
+  prometheus::Family<prometheus::Counter>* requests;
+  prometheus::Family<prometheus::Histogram>* latency;
+  prometheus::Family<prometheus::Counter>* ended;
+  prometheus::Family<prometheus::Counter>* policies;
+  prometheus::Gauge* in_flight;
+  prometheus::Gauge* sessions;
+  prometheus::Gauge* ready;
+  prometheus::Gauge* load_seconds;
+};
+
+SessionMetrics::SessionMetrics() : f_(std::make_unique<Families>()) {
+  using namespace prometheus;
+  f_->requests = &BuildCounter()
+                      .Name("vantage_session_requests_total")
+                      .Help("SessionService calls by RPC and gRPC status code")
+                      .Register(*registry_);
+  f_->latency = &BuildHistogram()
+                     .Name("vantage_session_request_duration_seconds")
+                     .Help("Time in the server per SessionService call, seconds")
+                     .Register(*registry_);
+  f_->ended = &BuildCounter()
+                   .Name("vantage_session_sessions_ended_total")
+                   .Help("Sessions ended, by reason: closed by the client or expired after the idle timeout")
+                   .Register(*registry_);
+  f_->policies = &BuildCounter()
+                      .Name("vantage_session_policies_total")
+                      .Help("NON_MYOPIC policies given to new sessions, by source: solved, memory or file")
+                      .Register(*registry_);
+  f_->in_flight = &BuildGauge()
+                       .Name("vantage_session_requests_in_flight")
+                       .Help("SessionService calls being handled")
+                       .Register(*registry_)
+                       .Add({});
+  f_->sessions = &BuildGauge()
+                      .Name("vantage_session_sessions")
+                      .Help("Open sessions")
+                      .Register(*registry_)
+                      .Add({});
+  f_->ready = &BuildGauge()
+                   .Name("vantage_session_model_ready")
+                   .Help("1 when the database and the observation model are ready and the server is SERVING, else 0")
+                   .Register(*registry_)
+                   .Add({});
+  f_->load_seconds = &BuildGauge()
+                          .Name("vantage_session_model_load_seconds")
+                          .Help("Wall time to load the database and load or build the observation model, seconds")
+                          .Register(*registry_)
+                          .Add({});
+  for (const char* reason : {"closed", "expired"}) f_->ended->Add({{"reason", reason}});
+}
+
+SessionMetrics::~SessionMetrics() = default;
+
+void SessionMetrics::RecordRequest(const std::string& rpc, grpc::StatusCode code, double seconds) {
+  f_->requests->Add({{"rpc", rpc}, {"code", GrpcCodeName(code)}}).Increment();
+  f_->latency->Add({{"rpc", rpc}}, kSessionLatencyBuckets).Observe(seconds);
+}
+
+void SessionMetrics::AddInFlight(int delta) { f_->in_flight->Increment(delta); }
+void SessionMetrics::SetSessions(int open) { f_->sessions->Set(open); }
+void SessionMetrics::SessionEnded(const std::string& reason) { f_->ended->Add({{"reason", reason}}).Increment(); }
+void SessionMetrics::PolicyProvided(const std::string& source) { f_->policies->Add({{"source", source}}).Increment(); }
+void SessionMetrics::SetModel(bool ready, double load_seconds) {
+  f_->ready->Set(ready ? 1 : 0);
+  f_->load_seconds->Set(load_seconds);
+}
 
 }  // namespace vantage::server
