@@ -3,9 +3,11 @@
 find_package(Protobuf REQUIRED)
 find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
 set(VANTAGE_PROTO_FILES ${CMAKE_CURRENT_SOURCE_DIR}/vantage/v1/common.proto
-                        ${CMAKE_CURRENT_SOURCE_DIR}/vantage/v1/recognition.proto)
+                        ${CMAKE_CURRENT_SOURCE_DIR}/vantage/v1/recognition.proto
+                        ${CMAKE_CURRENT_SOURCE_DIR}/vantage/v1/session.proto)
 # Files that define services (they get gRPC stubs too).
-set(VANTAGE_GRPC_PROTO_FILES ${CMAKE_CURRENT_SOURCE_DIR}/vantage/v1/recognition.proto)
+set(VANTAGE_GRPC_PROTO_FILES ${CMAKE_CURRENT_SOURCE_DIR}/vantage/v1/recognition.proto
+                             ${CMAKE_CURRENT_SOURCE_DIR}/vantage/v1/session.proto)
 # The standard health-checking protocol (Debian package grpc-proto), for the
 # clients' WaitForServing; the servers use gRPC's built-in health service.
 find_path(GRPC_PROTO_DIR grpc/health/v1/health.proto PATHS /usr/share/grpc-proto REQUIRED)
