@@ -1,13 +1,16 @@
 # Vantage image: a build stage that builds and tests the project, and a small
 # runtime stage with the binaries (the `vantage` CLI and the
-# `vantage-recognition` server, installed into /opt/vantage by
-# `cmake --install`) and only the libraries they link.
+# `vantage-recognition` and `vantage-session` servers, installed into
+# /opt/vantage by `cmake --install`) and only the libraries they link.
 #
 #   docker build -t vantage .                      (Docker Hub base image)
 #   podman build --network host --build-arg BASE_IMAGE=localhost/debian:bookworm -t vantage .
 #   docker run --rm vantage objects list
 #   docker run --rm -p 50051:50051 -p 9464:9464 -v vantage-cache:/root/.cache/vantage \
 #       --entrypoint vantage-recognition vantage --listen 0.0.0.0:50051 --metrics-listen 0.0.0.0:9464
+#   docker run --rm -p 50052:50052 -p 9092:9092 -v vantage-cache:/root/.cache/vantage \
+#       --entrypoint vantage-session vantage --listen 0.0.0.0:50052 --metrics-listen 0.0.0.0:9092 \
+#       --recognition RECOGNITION_HOST:50051
 #
 # With podman, `-v HOSTDIR:/ccache` on the build keeps rebuilds fast.
 ARG BASE_IMAGE=debian:bookworm
@@ -29,7 +32,8 @@ COPY --from=build /opt/vantage /opt/vantage
 RUN apt-get update -q && apt-get install -y -q --no-install-recommends $(cat /opt/vantage/runtime-packages.txt) \
  && rm -rf /var/lib/apt/lists/*
 ENV PATH=/opt/vantage/bin:$PATH
-# gRPC (vantage-recognition --listen) and Prometheus /metrics (--metrics-listen).
-EXPOSE 50051 9464
+# gRPC (--listen) and Prometheus /metrics (--metrics-listen) of vantage-recognition
+# and vantage-session.
+EXPOSE 50051 9464 50052 9092
 ENTRYPOINT ["vantage"]
 CMD ["--help"]

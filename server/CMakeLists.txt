@@ -14,3 +14,13 @@ target_link_libraries(vantage-recognition PRIVATE vantage_recognition_service gR
                       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS vantage-recognition RUNTIME DESTINATION bin)
 
+# The session service (active recognition sessions over core/active).
+add_library(vantage_session_service session_service.cpp)
+target_link_libraries(vantage_session_service
+  PUBLIC vantage_recognition_service vantage_active vantage_proto gRPC::grpc++
+  PRIVATE spdlog::spdlog)
+
+add_executable(vantage-session session_main.cpp)
+target_link_libraries(vantage-session PRIVATE vantage_session_service gRPC::grpc++_reflection
+                      CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+install(TARGETS vantage-session RUNTIME DESTINATION bin)

@@ -55,11 +55,14 @@ spec:
             - name: cache
               mountPath: /var/cache/vantage
           # grpc.health.v1 through Kubernetes' native gRPC probe (1.24+).
+          # NOT_SERVING until the observation model is ready: on a first
+          # start (empty cache) training the database and building the model
+          # take ~35 min on 2 cores (server/README.md), so allow an hour.
           startupProbe:
             grpc:
               port: 50052
             periodSeconds: 10
-            failureThreshold: 90
+            failureThreshold: 360
           readinessProbe:
             grpc:
               port: 50052
