@@ -1,13 +1,16 @@
-# The C++ client library of the recognition service: the gRPC API only (no
-# core/, no PCL), for robot controllers and the CLI.
+# The C++ client libraries of the servers: the gRPC API only (no core/, no
+# PCL), for robot controllers and the CLI.
 add_library(vantage_recognition_client recognition_client.cpp)
 target_link_libraries(vantage_recognition_client PUBLIC vantage_proto gRPC::grpc++ PRIVATE vantage_health_proto)
 target_include_directories(vantage_recognition_client PUBLIC ${PROJECT_SOURCE_DIR})
 
+add_library(vantage_session_client session_client.cpp)
+target_link_libraries(vantage_session_client PUBLIC vantage_recognition_client vantage_proto gRPC::grpc++)
+
 # The `vantage` CLI. It links vantage_recognition for `vantage train` (PCL
-# only through that library) and talks to servers through the client library.
+# only through that library) and talks to servers through the client libraries.
 add_executable(vantage vantage_main.cpp commands_objects.cpp commands_scene.cpp commands_recognition.cpp
-                       cloud_files.cpp)
-target_link_libraries(vantage PRIVATE vantage_sim vantage_recognition vantage_recognition_client CLI11::CLI11
-                      spdlog::spdlog nlohmann_json::nlohmann_json)
+                       commands_active.cpp cloud_files.cpp)
+target_link_libraries(vantage PRIVATE vantage_sim vantage_recognition vantage_recognition_client vantage_session_client
+                      CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS vantage RUNTIME DESTINATION bin)

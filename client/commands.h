@@ -14,6 +14,7 @@ namespace vantage::cli {
 void AddObjectsCommands(CLI::App& app);
 void AddSceneCommands(CLI::App& app);  // scene generate, render, demo
 void AddRecognitionCommands(CLI::App& app);  // recognize, models (a server's API), train
+void AddActiveCommands(CLI::App& app);       // active-demo (the session and recognition servers' APIs)
 
 // Prints "vantage: <message>" and throws CLI::RuntimeError(exit code 1).
 [[noreturn]] void Fail(const Status& status);

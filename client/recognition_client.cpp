@@ -30,12 +30,13 @@ std::unique_ptr<RecognitionClient> RecognitionClient::Connect(const std::string&
 RecognitionClient::RecognitionClient(std::shared_ptr<grpc::Channel> channel)
     : channel_(std::move(channel)), stub_(v1::RecognitionService::NewStub(channel_)) {}
 
-grpc::Status RecognitionClient::IsServing(bool* serving, Timeout timeout) {
-  auto health = grpc::health::v1::Health::NewStub(channel_);
+grpc::Status CheckServing(const std::shared_ptr<grpc::Channel>& channel, const std::string& service, bool* serving,
+                          Timeout timeout) {
+  auto health = grpc::health::v1::Health::NewStub(channel);
   grpc::ClientContext context;
   SetDeadline(&context, timeout);
   grpc::health::v1::HealthCheckRequest request;
-  request.set_service(kServiceName);
+  request.set_service(service);
   grpc::health::v1::HealthCheckResponse response;
   grpc::Status st = health->Check(&context, request, &response);
   *serving = st.ok() && response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
@@ -45,13 +46,14 @@ grpc::Status RecognitionClient::IsServing(bool* serving, Timeout timeout) {
   return st;
 }
 
-grpc::Status RecognitionClient::WaitForServing(Timeout timeout) {
+grpc::Status WaitForServiceServing(const std::shared_ptr<grpc::Channel>& channel, const std::string& service,
+                                   Timeout timeout) {
   const auto end = std::chrono::steady_clock::now() + timeout;
   grpc::Status last;
   for (;;) {
     bool serving = false;
     const auto left = std::chrono::duration_cast<Timeout>(end - std::chrono::steady_clock::now());
-    last = IsServing(&serving, std::clamp(left, Timeout(1), Timeout(2000)));
+    last = CheckServing(channel, service, &serving, std::clamp(left, Timeout(1), Timeout(2000)));
     if (serving) return grpc::Status::OK;
     if (std::chrono::steady_clock::now() >= end)
       return grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED,
@@ -59,6 +61,14 @@ grpc::Status RecognitionClient::WaitForServing(Timeout timeout) {
                               " ms (last: " + ToString(last) + ")");
     std::this_thread::sleep_for(std::min(Timeout(100), left));
   }
+}
+
+grpc::Status RecognitionClient::IsServing(bool* serving, Timeout timeout) {
+  return CheckServing(channel_, kServiceName, serving, timeout);
+}
+
+grpc::Status RecognitionClient::WaitForServing(Timeout timeout) {
+  return WaitForServiceServing(channel_, kServiceName, timeout);
 }
 
 grpc::Status RecognitionClient::Recognize(const v1::RecognizeRequest& request, v1::RecognizeResponse* response,

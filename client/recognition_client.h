@@ -61,6 +61,15 @@ class RecognitionClient {
   std::unique_ptr<v1::RecognitionService::Stub> stub_;
 };
 
+// The standard health service (grpc.health.v1) of any Vantage server: one
+// check of `service` (true when SERVING; UNAVAILABLE with the state
+// otherwise), and polling until it is SERVING (DEADLINE_EXCEEDED after
+// `timeout`, with the last state seen).
+grpc::Status CheckServing(const std::shared_ptr<grpc::Channel>& channel, const std::string& service, bool* serving,
+                          Timeout timeout = Timeout(2000));
+grpc::Status WaitForServiceServing(const std::shared_ptr<grpc::Channel>& channel, const std::string& service,
+                                   Timeout timeout);
+
 // Builders for request fields.
 v1::CameraIntrinsics MakeIntrinsics(std::uint32_t width_px, std::uint32_t height_px, double fx_px, double fy_px,
                                     double cx_px, double cy_px);
