@@ -2,6 +2,11 @@
 add_test(NAME cli_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:vantage> ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)
+# `vantage active-demo` against vantage-recognition and vantage-session on loopback.
+add_test(NAME cli_active_demo
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/active_demo_test.sh $<TARGET_FILE:vantage>
+                 $<TARGET_FILE:vantage-recognition> $<TARGET_FILE:vantage-session> ${CMAKE_CURRENT_BINARY_DIR}/active_demo_out)
+set_tests_properties(cli_active_demo PROPERTIES TIMEOUT 600)
 
 # deploy/: every YAML and JSON file parses and agrees with the server sources
 # (ports, metric names); static, no network.

@@ -69,6 +69,9 @@ rm -rf "$out"
 if $engine run --rm --network host --entrypoint vantage-recognition vantage:test --help | grep -q -- '--listen'; then
   pass=$((pass + 1)); log "ok   runtime image has the recognition server"
 else fail=$((fail + 1)); log "FAIL runtime image: vantage-recognition --help"; fi
+if $engine run --rm --network host --entrypoint vantage-session vantage:test --help | grep -q -- '--recognition'; then
+  pass=$((pass + 1)); log "ok   runtime image has the session server"
+else fail=$((fail + 1)); log "FAIL runtime image: vantage-session --help"; fi
 # The server in the container, the CLI of this checkout outside it: a small
 # database (3 models, 24 views) trains in the container, then a rendered scene
 # is sent over loopback and the target must come back.

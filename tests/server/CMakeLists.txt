@@ -10,3 +10,13 @@ set_tests_properties(recognition_server PROPERTIES TIMEOUT 900
                      ENVIRONMENT "VANTAGE_RECOGNITION_SERVER=$<TARGET_FILE:vantage-recognition>")
 
 vantage_test(status_mapping_test SOURCES status_mapping_test.cpp LIBS vantage_recognition_service)
+
+# Integration test of vantage-session with vantage-recognition: both binaries
+# as subprocesses on loopback, a whole active episode on a simulated scene.
+add_executable(session_server_test session_server_test.cpp)
+target_link_libraries(session_server_test PRIVATE vantage_session_client vantage_sim nlohmann_json::nlohmann_json
+                      GTest::gtest GTest::gtest_main)
+add_dependencies(session_server_test vantage-recognition vantage-session)
+add_test(NAME session_server COMMAND session_server_test)
+set_tests_properties(session_server PROPERTIES TIMEOUT 600
+                     ENVIRONMENT "VANTAGE_RECOGNITION_SERVER=$<TARGET_FILE:vantage-recognition>;VANTAGE_SESSION_SERVER=$<TARGET_FILE:vantage-session>")

@@ -1,0 +1,679 @@
+// Integration test of vantage-session with vantage-recognition: both server
+// binaries run as subprocesses on 127.0.0.1 (ports chosen by the OS, read
+// from --port-file) with a small world — 3 exported built-in models, 16
+// training viewpoints, an observation model of 16 fine viewpoints x 2
+// samples, a 2 s POMDP solve — trained and built on start into a fresh cache
+// directory. The test is the robot: it renders a generated tabletop scene
+// (core/sim) from the poses the session returns and talks to the servers
+// only through the C++ client libraries; it scrapes /metrics. The servers are
+// stopped by the test and die with it.
+//
+// $VANTAGE_RECOGNITION_SERVER and $VANTAGE_SESSION_SERVER give the binaries.
+#include <google/protobuf/util/message_differencer.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include "client/recognition_client.h"
+#include "client/session_client.h"
+#include "core/common/random.h"
+#include "core/mesh/mesh_io.h"
+#include "core/sim/scene_generator.h"
+#include "core/sim/scene_renderer.h"
+#include "tests/server/server_process.h"
+
+namespace vantage {
+namespace {
+
+namespace fs = std::filesystem;
+using client::RecognitionClient;
+using client::SessionClient;
+using client::Timeout;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+using testing::ServerProcess;
+using C = grpc::StatusCode;
+
+constexpr double kPi = 3.141592653589793;
+const std::vector<std::string> kModels = {"bottles", "handlebottle", "vases"};
+constexpr int kViewpoints = 16;
+constexpr int kTrueYawBin = 2;  // the handlebottle stands at 120°
+constexpr int kMaxMeasurements = 6;
+
+std::string Env(const char* name) {
+  const char* v = std::getenv(name);
+  if (!v) ADD_FAILURE() << "set " << name;
+  return v ? v : "";
+}
+
+// The world of the tests: the models exported to a directory (the servers'
+// --models), a tabletop scene with the handlebottle in the middle and a
+// renderer for it.
+struct World {
+  std::string dir;
+  ObjectDatabase objects;
+  Scene scene;
+  std::unique_ptr<SceneRenderer> renderer;
+  PinholeCamera camera = PinholeCamera::AsusXtion();
+  NoiseOptions noise;
+  Pose3 X_WC0;  // the first camera, looking at the table
+};
+
+World& TheWorld() {
+  static World* w = [] {
+    auto* w = new World;
+    w->dir = (fs::temp_directory_path() / ("vantage_session_test_" + std::to_string(getpid()))).string();
+    fs::create_directories(w->dir + "/models");
+    for (const auto& n : kModels)
+      EXPECT_TRUE(SaveMesh(ObjectDatabase::Builtin().Find(n)->mesh, w->dir + "/models/" + n + ".ply").ok());
+    w->objects = std::move(LoadObjectDirectory(w->dir + "/models")).value();
+    SceneGeneratorOptions so;
+    so.seed = 11;
+    so.num_objects = 2;
+    so.candidates = {"bottles", "vases"};
+    so.table.length_m = 1.0;
+    so.table.width_m = 0.8;
+    so.target = TargetPlacement{"handlebottle", 0, 0, 2 * kPi * kTrueYawBin / 6, true};
+    w->scene = std::move(GenerateScene(w->objects, so)).value();
+    w->renderer = std::move(SceneRenderer::Create(w->scene, w->objects)).value();
+    w->noise.kind = NoiseKind::kStructuredLight;
+    w->noise.max_incidence_rad = 1.35;
+    w->X_WC0 = CameraLookingAt(Vec3(0, 0, 0.1), 0.9, kPi + 0.4, 0.7);
+    return w;
+  }();
+  return *w;
+}
+
+v1::CameraIntrinsics Intrinsics(const PinholeCamera& c) {
+  return client::MakeIntrinsics(c.width_px, c.height_px, c.fx_px, c.fy_px, c.cx_px, c.cy_px);
+}
+
+v1::Pose ToProto(const Pose3& X_WC) {
+  const auto q = WxyzFromQuat(Quat(X_WC.linear()));
+  const double p[3] = {X_WC.translation().x(), X_WC.translation().y(), X_WC.translation().z()};
+  const double qa[4] = {q[0], q[1], q[2], q[3]};
+  return client::MakeCameraPose(p, qa);
+}
+
+Pose3 FromProto(const v1::Pose& p) {
+  const auto& q = p.rotation();
+  const auto& t = p.translation_m();
+  return MakePose(QuatFromWxyz({q.w(), q.x(), q.y(), q.z()}), Vec3(t.x(), t.y(), t.z()));
+}
+
+std::vector<std::uint16_t> RenderMm(const Pose3& X_WC, std::uint64_t noise_seed) {
+  World& w = TheWorld();
+  auto out = w.renderer->Render(w.camera, X_WC, {}, w.noise, noise_seed);
+  EXPECT_TRUE(out.ok()) << out.status().ToString();
+  std::vector<std::uint16_t> mm(out->depth.depth_m.size());
+  for (size_t i = 0; i < mm.size(); ++i)
+    mm[i] = static_cast<std::uint16_t>(std::lround(out->depth.depth_m[i] * 1000.0));
+  return mm;
+}
+
+v1::ObserveRequest Observation(const std::string& session, const Pose3& X_WC, std::uint64_t noise_seed) {
+  v1::ObserveRequest r;
+  r.set_session_id(session);
+  *r.mutable_depth_image() = client::MakeDepthImageMm(RenderMm(X_WC, noise_seed), Intrinsics(TheWorld().camera));
+  *r.mutable_depth_image()->mutable_x_wc() = ToProto(X_WC);
+  return r;
+}
+
+v1::CreateSessionRequest ActiveRequest(v1::ViewPolicy policy, std::uint64_t seed = 1) {
+  v1::CreateSessionRequest r = client::MakeActiveSessionRequest("handlebottle", 6, policy, seed);
+  r.set_max_measurements_per_object(kMaxMeasurements);
+  return r;
+}
+
+std::string Describe(const grpc::Status& st) { return client::ToString(st); }
+
+double Percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
+}
+
+// Bucket counts {le → cumulative count} of one RPC's latency histogram.
+std::map<double, double> LatencyBuckets(const std::string& metrics, const std::string& rpc) {
+  std::map<double, double> out;
+  std::istringstream in(metrics);
+  const std::string name = "vantage_session_request_duration_seconds_bucket{";
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(name, 0) != 0 || line.find("rpc=\"" + rpc + "\"") == std::string::npos) continue;
+    const auto le = line.find("le=\"");
+    if (le == std::string::npos) continue;
+    const std::string bound = line.substr(le + 4, line.find('"', le + 4) - le - 4);
+    const double b = bound == "+Inf" ? INFINITY : std::stod(bound);
+    out[b] = std::stod(line.substr(line.rfind(' ') + 1));
+  }
+  return out;
+}
+
+// The servers shared by the tests below, started once, in order.
+class SessionServers : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    World& w = TheWorld();
+    cache_dir_ = w.dir + "/cache";
+    recognition_ = std::make_unique<ServerProcess>(
+        Env("VANTAGE_RECOGNITION_SERVER"),
+        std::vector<std::string>{"--models", w.dir + "/models", "--viewpoints", std::to_string(kViewpoints),
+                                 "--cache-dir", cache_dir_, "--threads", "2"},
+        w.dir, "recognition");
+    recognition_client_ = RecognitionClient::Connect(recognition_->address());
+    const grpc::Status st = recognition_client_->WaitForServing(seconds(300));
+    ASSERT_TRUE(st.ok()) << Describe(st) << "\n" << recognition_->log();
+    session_ = std::make_unique<ServerProcess>(Env("VANTAGE_SESSION_SERVER"), SessionArgs({}), w.dir, "session");
+    client_ = SessionClient::Connect(session_->address());
+  }
+  static void TearDownTestSuite() {
+    client_.reset();
+    session_.reset();
+    recognition_client_.reset();
+    recognition_.reset();
+    std::error_code ec;
+    fs::remove_all(TheWorld().dir, ec);
+  }
+  static std::vector<std::string> SessionArgs(std::vector<std::string> extra) {
+    World& w = TheWorld();
+    std::vector<std::string> a = {"--models",        w.dir + "/models",
+                                  "--viewpoints",    std::to_string(kViewpoints),
+                                  "--cache-dir",     cache_dir_,
+                                  "--obs-views",     "16",
+                                  "--obs-samples",   "2",
+                                  "--pomdp-seconds", "2",
+                                  "--threads",       "2"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    if (std::find(a.begin(), a.end(), "--in-process") == a.end())
+      a.insert(a.end(), {"--recognition", recognition_->address()});
+    return a;
+  }
+  static std::string NewSession(v1::ViewPolicy policy = v1::VIEW_POLICY_STATIC, SessionClient* c = nullptr) {
+    v1::CreateSessionResponse r;
+    const grpc::Status st = (c ? c : client_.get())->CreateSession(ActiveRequest(policy), &r, seconds(120));
+    EXPECT_TRUE(st.ok()) << Describe(st);
+    return r.session_id();
+  }
+  static v1::GetBeliefResponse Belief(const std::string& id, SessionClient* c = nullptr) {
+    v1::GetBeliefResponse r;
+    const grpc::Status st = (c ? c : client_.get())->GetBelief(id, &r, 0, seconds(10));
+    EXPECT_TRUE(st.ok()) << Describe(st);
+    return r;
+  }
+
+  static std::string cache_dir_;
+  static std::unique_ptr<ServerProcess> recognition_, session_;
+  static std::unique_ptr<RecognitionClient> recognition_client_;
+  static std::unique_ptr<SessionClient> client_;
+};
+std::string SessionServers::cache_dir_;
+std::unique_ptr<ServerProcess> SessionServers::recognition_;
+std::unique_ptr<ServerProcess> SessionServers::session_;
+std::unique_ptr<RecognitionClient> SessionServers::recognition_client_;
+std::unique_ptr<SessionClient> SessionServers::client_;
+
+TEST_F(SessionServers, IsNotServingWhileBuildingTheObservationModelThenServes) {
+  ASSERT_FALSE(session_->address().empty());
+  // 16 views x 3 models x 2 samples take seconds: it answers at once, but not yet serving.
+  bool serving = true;
+  const grpc::Status health = client_->IsServing(&serving);
+  EXPECT_FALSE(serving) << Describe(health);
+  v1::CreateSessionResponse early;
+  const grpc::Status st = client_->CreateSession(ActiveRequest(v1::VIEW_POLICY_STATIC), &early, seconds(5));
+  EXPECT_EQ(st.error_code(), C::UNAVAILABLE) << Describe(st);
+  EXPECT_EQ(session_->Metric("vantage_session_model_ready"), 0);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const grpc::Status ready = client_->WaitForServing(seconds(300));
+  ASSERT_TRUE(ready.ok()) << Describe(ready) << "\nsession log:\n" << session_->log();
+  std::printf("session server SERVING after %.1f s (observation model built)\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  EXPECT_EQ(session_->Metric("vantage_session_model_ready"), 1);
+  const std::string log = session_->log();
+  EXPECT_NE(log.find("serves the same models"), std::string::npos) << log;
+  EXPECT_NE(log.find("observation model: 100%"), std::string::npos) << log;
+}
+
+TEST_F(SessionServers, CreateSessionFillsInTheDefaults) {
+  v1::CreateSessionRequest req = client::MakeActiveSessionRequest("handlebottle", 6, v1::VIEW_POLICY_STATIC, 42);
+  v1::CreateSessionResponse r;
+  const grpc::Status st = client_->CreateSession(req, &r, seconds(30));
+  ASSERT_TRUE(st.ok()) << Describe(st);
+  EXPECT_EQ(r.session_id().size(), 16u);
+  ASSERT_EQ(r.hypotheses_size(), 7);
+  EXPECT_EQ(r.hypotheses(0).name(), "handlebottle@yaw=0");
+  EXPECT_EQ(r.hypotheses(2).name(), "handlebottle@yaw=120");
+  EXPECT_NEAR(r.hypotheses(2).yaw_rad(), 2 * kPi / 3, 1e-12);
+  EXPECT_EQ(r.hypotheses(6).name(), "not-of-interest");
+  EXPECT_FALSE(r.hypotheses(6).of_interest());
+  EXPECT_EQ(r.policy(), v1::VIEW_POLICY_STATIC);
+  EXPECT_EQ(r.costs().lambda(), 75);
+  EXPECT_EQ(r.costs().false_positive(), 1);
+  EXPECT_EQ(r.costs().false_negative(), 1);
+  EXPECT_EQ(r.costs().wrong_orientation(), 1);
+  EXPECT_EQ(r.stop_probability(), 0.6);
+  EXPECT_EQ(r.seed(), 42u);
+  EXPECT_EQ(r.planning_views(), 42u);
+  EXPECT_EQ(r.max_measurements_per_object(), 42u);
+  EXPECT_FALSE(r.has_solve());
+  v1::ListModelsResponse models;
+  ASSERT_TRUE(recognition_client_->ListModels(&models, seconds(5)).ok());
+  EXPECT_EQ(r.database_id(), models.database_id());  // the same cache file
+  // Explicit orientations (yaw, roll) and costs are taken as given.
+  v1::CreateSessionRequest explicit_req;
+  explicit_req.set_mode(v1::SESSION_MODE_ACTIVE);
+  auto* c = explicit_req.add_classes_of_interest();
+  c->set_model("vases");
+  auto* o = c->add_orientations();
+  o->set_yaw_rad(kPi / 2);
+  o->set_roll_rad(kPi / 2);
+  explicit_req.mutable_costs()->set_lambda(10);
+  explicit_req.set_policy(v1::VIEW_POLICY_GREEDY_MI);
+  explicit_req.set_stop_probability(0.9);
+  ASSERT_TRUE(client_->CreateSession(explicit_req, &r, seconds(30)).ok());
+  ASSERT_EQ(r.hypotheses_size(), 2);
+  EXPECT_EQ(r.hypotheses(0).name(), "vases@yaw=90,roll=90");
+  EXPECT_EQ(r.costs().lambda(), 10);
+  EXPECT_EQ(r.stop_probability(), 0.9);
+  EXPECT_EQ(r.policy(), v1::VIEW_POLICY_GREEDY_MI);
+}
+
+struct BadCase {
+  std::string name;
+  C code;
+  std::string message_has;  // the field named in the message
+  std::function<grpc::Status()> call;
+};
+
+void CheckBadCases(const std::vector<BadCase>& cases, const std::function<void(const std::string&)>& after) {
+  for (const BadCase& bc : cases) {
+    const grpc::Status st = bc.call();
+    EXPECT_EQ(st.error_code(), bc.code) << bc.name << ": " << Describe(st);
+    EXPECT_NE(st.error_message().find(bc.message_has), std::string::npos)
+        << bc.name << ": the message does not name '" << bc.message_has << "': " << st.error_message();
+    after(bc.name);
+  }
+}
+
+TEST_F(SessionServers, BadSessionRequestsAreRejectedNamingTheField) {
+  auto create = [](std::function<void(v1::CreateSessionRequest&)> edit) {
+    return [edit] {
+      v1::CreateSessionRequest r = ActiveRequest(v1::VIEW_POLICY_STATIC);
+      edit(r);
+      v1::CreateSessionResponse out;
+      return client_->CreateSession(r, &out, seconds(30));
+    };
+  };
+  v1::ListSessionsResponse before;
+  ASSERT_TRUE(client_->ListSessions(&before, seconds(5)).ok());
+  const std::vector<BadCase> cases = {
+      {"no mode", C::INVALID_ARGUMENT, "mode", create([](auto& r) { r.clear_mode(); })},
+      {"interactive mode", C::UNIMPLEMENTED, "SESSION_MODE_INTERACTIVE",
+       create([](auto& r) { r.set_mode(v1::SESSION_MODE_INTERACTIVE); })},
+      {"no class", C::INVALID_ARGUMENT, "classes_of_interest", create([](auto& r) { r.clear_classes_of_interest(); })},
+      {"unknown class", C::NOT_FOUND, "classes_of_interest[1].model",
+       create([](auto& r) { r.add_classes_of_interest()->set_model("teapot"); })},
+      {"empty class name", C::INVALID_ARGUMENT, "classes_of_interest[1].model",
+       create([](auto& r) { r.add_classes_of_interest(); })},
+      {"class twice", C::INVALID_ARGUMENT, "classes_of_interest[1].model",
+       create([](auto& r) { r.add_classes_of_interest()->set_model("handlebottle"); })},
+      {"orientations and bins", C::INVALID_ARGUMENT, "classes_of_interest[0]",
+       create([](auto& r) { r.mutable_classes_of_interest(0)->add_orientations(); })},
+      {"NaN yaw", C::INVALID_ARGUMENT, "classes_of_interest[0].orientations[0].yaw_rad", create([](auto& r) {
+         r.mutable_classes_of_interest(0)->clear_yaw_bins();
+         r.mutable_classes_of_interest(0)->add_orientations()->set_yaw_rad(NAN);
+       })},
+      {"too many yaw bins", C::INVALID_ARGUMENT, "classes_of_interest[0].yaw_bins",
+       create([](auto& r) { r.mutable_classes_of_interest(0)->set_yaw_bins(100000); })},
+      {"too many hypotheses", C::RESOURCE_EXHAUSTED, "hypotheses", create([](auto& r) {
+         r.mutable_classes_of_interest(0)->set_yaw_bins(360);
+         r.mutable_classes_of_interest(0)->set_roll_bins(360);
+       })},
+      {"negative lambda", C::INVALID_ARGUMENT, "costs.lambda",
+       create([](auto& r) { r.mutable_costs()->set_lambda(-1); })},
+      {"infinite false-positive cost", C::INVALID_ARGUMENT, "costs.false_positive",
+       create([](auto& r) { r.mutable_costs()->set_false_positive(INFINITY); })},
+      {"stop probability above 1", C::INVALID_ARGUMENT, "stop_probability",
+       create([](auto& r) { r.set_stop_probability(1.5); })},
+      {"unknown policy", C::INVALID_ARGUMENT, "policy",
+       create([](auto& r) { r.set_policy(static_cast<v1::ViewPolicy>(99)); })},
+  };
+  CheckBadCases(cases, [](const std::string&) {});
+  v1::ListSessionsResponse after;
+  ASSERT_TRUE(client_->ListSessions(&after, seconds(5)).ok());
+  EXPECT_EQ(after.sessions_size(), before.sessions_size()) << "a failed CreateSession opened a session";
+}
+
+TEST_F(SessionServers, UnknownSessionsAreNotFound) {
+  v1::ObserveResponse o;
+  v1::NextBestViewResponse n;
+  v1::GetBeliefResponse b;
+  const std::vector<BadCase> cases = {
+      {"Observe", C::NOT_FOUND, "session_id",
+       [&] { return client_->Observe(Observation("0123456789abcdef", TheWorld().X_WC0, 0), &o, seconds(30)); }},
+      {"NextBestView", C::NOT_FOUND, "session_id", [&] { return client_->NextBestView("nope", &n, seconds(5)); }},
+      {"GetBelief", C::NOT_FOUND, "session_id", [&] { return client_->GetBelief("nope", &b, 0, seconds(5)); }},
+      {"CloseSession", C::NOT_FOUND, "session_id", [&] { return client_->CloseSession("nope", seconds(5)); }},
+      {"empty id", C::INVALID_ARGUMENT, "session_id is empty",
+       [&] { return client_->GetBelief("", &b, 0, seconds(5)); }},
+  };
+  CheckBadCases(cases, [](const std::string&) {});
+}
+
+TEST_F(SessionServers, NextBestViewBeforeAnyObservationIsAFailedPrecondition) {
+  // The first NON_MYOPIC session: its policy is solved now (--pomdp-seconds 2) and cached.
+  v1::CreateSessionResponse created;
+  ASSERT_TRUE(client_->CreateSession(ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC), &created, seconds(120)).ok());
+  EXPECT_EQ(created.solve().source(), "solved");
+  EXPECT_GE(created.total_ms(), 1000 * created.solve().solve_seconds());
+  const std::string id = created.session_id();
+  v1::NextBestViewResponse n;
+  const grpc::Status st = client_->NextBestView(id, &n, seconds(5));
+  EXPECT_EQ(st.error_code(), C::FAILED_PRECONDITION) << Describe(st);
+  EXPECT_NE(st.error_message().find("no observation"), std::string::npos) << st.error_message();
+  const v1::GetBeliefResponse b = Belief(id);
+  EXPECT_EQ(b.objects_size(), 0);
+  EXPECT_EQ(b.observations(), 0);
+  EXPECT_EQ(b.hypotheses_size(), 7);
+  EXPECT_TRUE(client_->CloseSession(id, seconds(5)).ok());
+}
+
+TEST_F(SessionServers, BadObservationsAreRejectedAndNeverChangeABelief) {
+  World& w = TheWorld();
+  const std::string id = NewSession();
+  v1::ObserveResponse first;
+  const grpc::Status ok = client_->Observe(Observation(id, w.X_WC0, 1), &first, seconds(60));
+  ASSERT_TRUE(ok.ok()) << Describe(ok);
+  ASSERT_GE(first.objects_size(), 1) << first.DebugString();
+  const v1::GetBeliefResponse before = Belief(id);
+  const v1::ObserveRequest good = Observation(id, w.X_WC0, 2);
+  auto observe = [&](std::function<void(v1::ObserveRequest&)> edit) {
+    return [&good, edit] {
+      v1::ObserveRequest r = good;
+      edit(r);
+      v1::ObserveResponse out;
+      return client_->Observe(r, &out, seconds(60));
+    };
+  };
+  const std::vector<BadCase> cases = {
+      {"NaN camera position", C::INVALID_ARGUMENT, "depth_image.X_WC.translation_m",
+       observe([](auto& r) { r.mutable_depth_image()->mutable_x_wc()->mutable_translation_m()->set_y(NAN); })},
+      {"NaN camera rotation", C::INVALID_ARGUMENT, "depth_image.X_WC.rotation",
+       observe([](auto& r) { r.mutable_depth_image()->mutable_x_wc()->mutable_rotation()->set_w(NAN); })},
+      {"non-unit quaternion", C::INVALID_ARGUMENT, "depth_image.X_WC.rotation",
+       observe([](auto& r) { r.mutable_depth_image()->mutable_x_wc()->mutable_rotation()->set_w(3); })},
+      {"no camera pose", C::INVALID_ARGUMENT, "depth_image.X_WC is missing",
+       observe([](auto& r) { r.mutable_depth_image()->clear_x_wc(); })},
+      {"pose in another frame", C::INVALID_ARGUMENT, "depth_image.X_WC.parent_frame",
+       observe([](auto& r) { r.mutable_depth_image()->mutable_x_wc()->set_parent_frame("map"); })},
+      {"pose of another frame", C::INVALID_ARGUMENT, "depth_image.X_WC.child_frame",
+       observe([](auto& r) { r.mutable_depth_image()->mutable_x_wc()->set_child_frame("gripper"); })},
+      {"no intrinsics", C::INVALID_ARGUMENT, "depth_image.intrinsics is missing",
+       observe([](auto& r) { r.mutable_depth_image()->clear_intrinsics(); })},
+      {"zero focal length", C::INVALID_ARGUMENT, "depth_image.intrinsics.fx_px",
+       observe([](auto& r) { r.mutable_depth_image()->mutable_intrinsics()->set_fx_px(0); })},
+      {"depth size != width x height", C::INVALID_ARGUMENT, "depth_image.depth_mm_u16",
+       observe([](auto& r) { r.mutable_depth_image()->mutable_intrinsics()->set_width_px(639); })},
+      {"no depth data", C::INVALID_ARGUMENT, "depth_image has no data",
+       observe([](auto& r) { r.mutable_depth_image()->clear_depth_mm_u16(); })},
+      {"no input", C::INVALID_ARGUMENT, "ObserveRequest.input", observe([](auto& r) { r.clear_depth_image(); })},
+      {"cloud without intrinsics", C::INVALID_ARGUMENT, "cloud_intrinsics", observe([](auto& r) {
+         r.clear_depth_image();
+         *r.mutable_cloud() = client::MakePointCloud(std::vector<float>(12, 1.0f), 2, 2);
+       })},
+      {"image over the size limit", C::RESOURCE_EXHAUSTED, "depth_image.intrinsics", observe([](auto& r) {
+         r.mutable_depth_image()->mutable_intrinsics()->set_width_px(100000);
+         r.mutable_depth_image()->mutable_intrinsics()->set_height_px(100000);
+       })},
+  };
+  CheckBadCases(cases, [&](const std::string& name) {
+    const v1::GetBeliefResponse now = Belief(id);
+    EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(before, now))
+        << "'" << name << "' changed the belief:\nbefore " << before.DebugString() << "\nafter " << now.DebugString();
+  });
+  // A bad object id is NOT_FOUND; the session still accepts a good observation.
+  v1::GetBeliefResponse b;
+  EXPECT_EQ(client_->GetBelief(id, &b, 999, seconds(5)).error_code(), C::NOT_FOUND);
+  v1::ObserveResponse again;
+  ASSERT_TRUE(client_->Observe(good, &again, seconds(60)).ok());
+  EXPECT_EQ(again.observations(), 2);
+  EXPECT_GE(session_->Metric("vantage_session_requests_total{code=\"INVALID_ARGUMENT\",rpc=\"Observe\"}"), 10);
+  EXPECT_TRUE(client_->CloseSession(id, seconds(5)).ok());
+}
+
+TEST_F(SessionServers, AnActiveEpisodeDecidesTheObjectOfInterest) {
+  World& w = TheWorld();
+  v1::CreateSessionResponse created;
+  const auto tc = std::chrono::steady_clock::now();
+  grpc::Status st = client_->CreateSession(ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC, 7), &created, seconds(120));
+  ASSERT_TRUE(st.ok()) << Describe(st) << "\n" << session_->log();
+  std::printf("CreateSession (non-myopic, solve %s): %.1f s\n", created.solve().source().c_str(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count());
+  // Solved by the first NON_MYOPIC session of this hypothesis set (an earlier test's), then from memory.
+  EXPECT_EQ(created.solve().source(), "memory");
+  EXPECT_GT(created.solve().solve_seconds(), 0);
+  EXPECT_LE(created.solve().lower_bound(), created.solve().upper_bound() + 1e-9);
+  const std::string id = created.session_id();
+
+  Pose3 X_WC = w.X_WC0;
+  bool done = false;
+  std::map<int, v1::Decision> decisions;
+  int steps = 0;
+  for (; steps < 60 && !done; ++steps) {
+    v1::ObserveResponse observed;
+    st = client_->Observe(Observation(id, X_WC, 100 + steps), &observed, seconds(60));
+    ASSERT_TRUE(st.ok()) << Describe(st);
+    EXPECT_EQ(observed.observations(), steps + 1);
+    v1::NextBestViewResponse next;
+    st = client_->NextBestView(id, &next, seconds(5));
+    ASSERT_TRUE(st.ok()) << Describe(st);
+    std::printf("step %2d: %d clusters, %d objects updated; next %s", steps, observed.clusters_size(),
+                observed.objects_size(), v1::NextBestViewResponse::Kind_Name(next.kind()).c_str());
+    if (next.kind() == v1::NextBestViewResponse::MOVE)
+      std::printf(" object #%d view %d", next.object_id(), next.view_index());
+    for (const auto& d : next.decisions()) {
+      std::printf("; decided #%d %s (p %.2f)", d.object_id(), d.hypothesis().c_str(), d.probability());
+      EXPECT_FALSE(decisions.count(d.object_id())) << "object " << d.object_id() << " decided twice";
+      decisions[d.object_id()] = d;
+    }
+    std::printf("\n");
+    if (next.kind() == v1::NextBestViewResponse::DONE) {
+      done = true;
+      EXPECT_FALSE(next.has_x_wc());
+      break;
+    }
+    // The pose to move to: world -> camera, a unit quaternion, a finite position.
+    ASSERT_TRUE(next.has_x_wc());
+    EXPECT_EQ(next.x_wc().parent_frame(), "world");
+    EXPECT_EQ(next.x_wc().child_frame(), "camera");
+    const auto& q = next.x_wc().rotation();
+    EXPECT_NEAR(q.w() * q.w() + q.x() * q.x() + q.y() * q.y() + q.z() * q.z(), 1.0, 1e-9);
+    X_WC = FromProto(next.x_wc());
+    ASSERT_TRUE(X_WC.translation().allFinite());
+    if (next.kind() == v1::NextBestViewResponse::MOVE) {
+      EXPECT_GT(next.object_id(), 0);
+      EXPECT_GE(next.view_index(), 0);
+      EXPECT_LT(next.view_index(), 42);
+    }
+  }
+  ASSERT_TRUE(done) << "no DONE within " << steps << " steps\n" << Belief(id).DebugString();
+  // Every object is decided, and the one in the middle of the table is the handlebottle's.
+  const v1::GetBeliefResponse final_belief = Belief(id);
+  const v1::ObjectBelief* target = nullptr;
+  for (const auto& o : final_belief.objects()) {
+    EXPECT_TRUE(o.decided()) << o.DebugString();
+    double sum = 0;
+    for (const auto& h : o.hypotheses()) sum += h.probability();
+    EXPECT_NEAR(sum, 1.0, 1e-9);
+    const double d = std::hypot(o.centroid_w_m().x(), o.centroid_w_m().y());
+    if (d < 0.08 && (!target || o.measurements() > target->measurements())) target = &o;
+  }
+  ASSERT_NE(target, nullptr) << "no object at the handlebottle's place\n" << final_belief.DebugString();
+  ASSERT_TRUE(target->decided());
+  const std::string truth = "handlebottle@yaw=" + std::to_string(60 * kTrueYawBin);
+  std::printf("object of interest #%d: decided %s (p = %.2f) after %d measurements; truth %s: %s\n",
+              target->object_id(), target->decision().hypothesis().c_str(), target->decision().probability(),
+              target->measurements(), truth.c_str(), target->decision().hypothesis() == truth ? "correct" : "wrong");
+  EXPECT_TRUE(decisions.count(target->object_id()));
+  EXPECT_GT(target->decision().probability(), 0);
+  // A second session with the same hypotheses and costs reuses the solved policy.
+  v1::CreateSessionResponse second;
+  ASSERT_TRUE(client_->CreateSession(ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC, 8), &second, seconds(30)).ok());
+  EXPECT_EQ(second.solve().source(), "memory");
+  EXPECT_LT(second.total_ms(), 1000);
+  EXPECT_EQ(session_->Metric("vantage_session_policies_total{source=\"solved\"}"), 1);
+  int policy_files = 0;
+  for (const auto& e : fs::directory_iterator(cache_dir_)) policy_files += e.path().extension() == ".policy";
+  EXPECT_EQ(policy_files, 1);
+  EXPECT_TRUE(client_->CloseSession(id, seconds(5)).ok());
+  EXPECT_TRUE(client_->CloseSession(second.session_id(), seconds(5)).ok());
+}
+
+TEST_F(SessionServers, NextBestViewTakesUnderAMillisecondInTheServer) {
+  World& w = TheWorld();
+  const std::string id = NewSession(v1::VIEW_POLICY_NON_MYOPIC);
+  v1::ObserveResponse observed;
+  ASSERT_TRUE(client_->Observe(Observation(id, w.X_WC0, 3), &observed, seconds(60)).ok());
+  const auto before = LatencyBuckets(session_->Metrics(), "NextBestView");
+  // The same question again and again: a lookup of the solved policy each time.
+  std::vector<double> server_ms;
+  std::map<std::string, int> kinds;
+  for (int i = 0; i < 400; ++i) {
+    v1::NextBestViewResponse next;
+    ASSERT_TRUE(client_->NextBestView(id, &next, seconds(5)).ok());
+    server_ms.push_back(next.total_ms());
+    ++kinds[v1::NextBestViewResponse::Kind_Name(next.kind())];
+  }
+  for (const auto& [kind, n] : kinds) std::printf("NextBestView answered %s %d times\n", kind.c_str(), n);
+  EXPECT_GT(kinds["MOVE"], 300);  // mostly the policy's lookup, not the trivial DONE
+  const auto after = LatencyBuckets(session_->Metrics(), "NextBestView");
+  ASSERT_TRUE(after.count(0.001) && after.count(INFINITY)) << session_->Metrics();
+  const double calls = after.at(INFINITY) - (before.count(INFINITY) ? before.at(INFINITY) : 0);
+  const double under_1ms = after.at(0.001) - (before.count(0.001) ? before.at(0.001) : 0);
+  EXPECT_EQ(calls, 400);
+  const double p50 = Percentile(server_ms, 0.5), p99 = Percentile(server_ms, 0.99);
+  std::printf(
+      "NextBestView in the server (non-myopic, 400 calls): p50 %.3f ms, p99 %.3f ms, max %.3f ms; "
+      "histogram: %.1f%% <= 1 ms\n",
+      p50, p99, *std::max_element(server_ms.begin(), server_ms.end()), 100 * under_1ms / calls);
+  EXPECT_LE(p99, 1.0);
+  EXPECT_GE(under_1ms / calls, 0.99);
+  EXPECT_TRUE(client_->CloseSession(id, seconds(5)).ok());
+}
+
+TEST_F(SessionServers, SessionsAreIsolatedAndListed) {
+  World& w = TheWorld();
+  const std::string a = NewSession(v1::VIEW_POLICY_GREEDY_MI), b = NewSession(v1::VIEW_POLICY_GREEDY_MI);
+  ASSERT_NE(a, b);
+  v1::ObserveResponse observed;
+  ASSERT_TRUE(client_->Observe(Observation(a, w.X_WC0, 4), &observed, seconds(60)).ok());
+  EXPECT_GE(Belief(a).objects_size(), 1);
+  EXPECT_EQ(Belief(b).objects_size(), 0);
+  v1::NextBestViewResponse next;
+  EXPECT_EQ(client_->NextBestView(b, &next, seconds(5)).error_code(), C::FAILED_PRECONDITION);
+  ASSERT_TRUE(client_->NextBestView(a, &next, seconds(5)).ok());
+
+  v1::ListSessionsResponse list;
+  ASSERT_TRUE(client_->ListSessions(&list, seconds(5)).ok());
+  EXPECT_EQ(list.max_sessions(), 64u);
+  EXPECT_EQ(list.idle_timeout_s(), 600);
+  std::map<std::string, v1::SessionInfo> by_id;
+  for (const auto& s : list.sessions()) by_id[s.session_id()] = s;
+  ASSERT_TRUE(by_id.count(a) && by_id.count(b)) << list.DebugString();
+  EXPECT_EQ(by_id[a].observations(), 1);
+  EXPECT_GE(by_id[a].objects(), 1);
+  EXPECT_EQ(by_id[b].observations(), 0);
+  EXPECT_EQ(by_id[a].policy(), v1::VIEW_POLICY_GREEDY_MI);
+  EXPECT_EQ(by_id[a].mode(), v1::SESSION_MODE_ACTIVE);
+  ASSERT_EQ(by_id[a].classes_of_interest_size(), 1);
+  EXPECT_EQ(by_id[a].classes_of_interest(0), "handlebottle");
+  EXPECT_EQ(by_id[a].num_hypotheses(), 7u);
+  EXPECT_GE(by_id[a].age_s(), by_id[a].idle_s());
+
+  const double closed_before = session_->Metric("vantage_session_sessions_ended_total{reason=\"closed\"}");
+  ASSERT_TRUE(client_->CloseSession(a, seconds(5)).ok());
+  EXPECT_EQ(client_->CloseSession(a, seconds(5)).error_code(), C::NOT_FOUND);
+  v1::GetBeliefResponse gone;
+  EXPECT_EQ(client_->GetBelief(a, &gone, 0, seconds(5)).error_code(), C::NOT_FOUND);
+  EXPECT_EQ(Belief(b).objects_size(), 0);  // b is untouched
+  ASSERT_TRUE(client_->ListSessions(&list, seconds(5)).ok());
+  for (const auto& s : list.sessions()) EXPECT_NE(s.session_id(), a);
+  EXPECT_EQ(session_->Metric("vantage_session_sessions_ended_total{reason=\"closed\"}"), closed_before + 1);
+  EXPECT_TRUE(client_->CloseSession(b, seconds(5)).ok());
+}
+
+TEST_F(SessionServers, AnInProcessServerAgreesWithTheRemoteOneAndExpiresIdleSessions) {
+  World& w = TheWorld();
+  // Everything comes from the cache now: the database, the observation model.
+  ServerProcess local(Env("VANTAGE_SESSION_SERVER"), SessionArgs({"--in-process", "--session-idle-timeout-s", "1.5"}),
+                      w.dir, "session-in-process");
+  auto c = SessionClient::Connect(local.address());
+  ASSERT_TRUE(c->WaitForServing(seconds(120)).ok()) << local.log();
+  EXPECT_NE(local.log().find("loaded from the cache"), std::string::npos) << local.log();
+  EXPECT_NE(local.log().find("classifier in-process"), std::string::npos) << local.log();
+
+  // The same observation in both: the same clusters, templates and beliefs.
+  const std::string remote_id = NewSession(v1::VIEW_POLICY_STATIC);
+  const std::string local_id = NewSession(v1::VIEW_POLICY_STATIC, c.get());
+  v1::ObserveResponse r1, r2;
+  ASSERT_TRUE(client_->Observe(Observation(remote_id, w.X_WC0, 5), &r1, seconds(60)).ok());
+  ASSERT_TRUE(c->Observe(Observation(local_id, w.X_WC0, 5), &r2, seconds(60)).ok());
+  ASSERT_EQ(r1.clusters_size(), r2.clusters_size());
+  for (int i = 0; i < r1.clusters_size(); ++i) {
+    EXPECT_EQ(r1.clusters(i).top_model(), r2.clusters(i).top_model()) << i;
+    EXPECT_EQ(r1.clusters(i).top_view_index(), r2.clusters(i).top_view_index()) << i;
+    EXPECT_EQ(r1.clusters(i).occlusion(), r2.clusters(i).occlusion()) << i;
+  }
+  const v1::GetBeliefResponse b1 = Belief(remote_id), b2 = Belief(local_id, c.get());
+  ASSERT_EQ(b1.objects_size(), b2.objects_size());
+  for (int i = 0; i < b1.objects_size(); ++i)
+    for (int h = 0; h < b1.objects(i).hypotheses_size(); ++h)
+      EXPECT_NEAR(b1.objects(i).hypotheses(h).probability(), b2.objects(i).hypotheses(h).probability(), 1e-12);
+  EXPECT_TRUE(client_->CloseSession(remote_id, seconds(5)).ok());
+  // This server solved no POMDP: its first non-myopic session loads the other's from the cache directory.
+  v1::CreateSessionResponse from_file;
+  ASSERT_TRUE(c->CreateSession(ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC), &from_file, seconds(60)).ok());
+  EXPECT_EQ(from_file.solve().source(), "file");
+  EXPECT_EQ(local.Metric("vantage_session_policies_total{source=\"file\"}"), 1);
+  ASSERT_TRUE(c->CloseSession(from_file.session_id(), seconds(5)).ok());
+
+  // Idle sessions expire after 1.5 s; one in use stays.
+  const std::string busy = NewSession(v1::VIEW_POLICY_STATIC, c.get());
+  for (int i = 0; i < 10; ++i) {
+    std::this_thread::sleep_for(milliseconds(300));
+    Belief(busy, c.get());
+  }
+  v1::GetBeliefResponse gone;
+  const grpc::Status st = c->GetBelief(local_id, &gone, 0, seconds(5));
+  EXPECT_EQ(st.error_code(), C::NOT_FOUND) << Describe(st);
+  EXPECT_NE(st.error_message().find("expired"), std::string::npos) << st.error_message();
+  v1::ListSessionsResponse list;
+  ASSERT_TRUE(c->ListSessions(&list, seconds(5)).ok());
+  ASSERT_EQ(list.sessions_size(), 1) << list.DebugString();
+  EXPECT_EQ(list.sessions(0).session_id(), busy);
+  EXPECT_EQ(local.Metric("vantage_session_sessions_ended_total{reason=\"expired\"}"), 1);
+  EXPECT_EQ(local.Metric("vantage_session_sessions"), 1);
+  EXPECT_NE(local.log().find("session " + local_id + " expired"), std::string::npos) << local.log();
+  EXPECT_EQ(local.Stop(seconds(15)), 0) << local.log();
+}
+
+TEST_F(SessionServers, StopsOnSigterm) {
+  auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(session_->Stop(seconds(15)), 0) << session_->log();
+  EXPECT_NE(session_->log().find("stopped"), std::string::npos);
+  std::printf("session server stopped in %.2f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(recognition_->Stop(seconds(15)), 0) << recognition_->log();
+  std::printf("recognition server stopped in %.2f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+}
+
+}  // namespace
+}  // namespace vantage
