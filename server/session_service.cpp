@@ -798,6 +798,8 @@ grpc::Status SessionServiceImpl::Observe(grpc::ServerContext* context, const v1:
       ClusterObservation obs;
       obs.centroid_W = X_WC * c.centroid.cast<double>();
       obs.num_points = static_cast<int>(c.points.size());
+      const size_t stride = std::max<size_t>(1, c.points.size() / 500);
+      for (size_t i = 0; i < c.points.size(); i += stride) obs.footprint_W.push_back(X_WC * c.points[i].cast<double>());
       obs.psi = DetectOcclusionState(depth, ClusterMask(c.points, camera), om.occlusion);
       ClusterClassification cls;
       if (obs.psi != kFullyOccluded) {

@@ -93,19 +93,26 @@ std::vector<SimScene> MakeScenes(const ObjectDatabase& objects, const Hypothesis
       SceneGeneratorOptions o;
       o.seed = s;
       o.num_objects = 3;
-      TargetPlacement t;
-      if (truth != hyps.not_of_interest()) {
-        t.model = "handlebottle";
-        t.yaw_rad = hyps.classes()[0].orientations[hyps.hypothesis(truth).orientation_index].yaw_rad;
-      } else {
-        t.model = others[std::uniform_int_distribution<size_t>(0, others.size() - 1)(rng)];
-        t.yaw_rad = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);
-      }
-      t.fixed = true;
-      o.target = t;
       o.occluders.count = 2;
       o.occluders.view_azimuth_rad = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);
-      Scene scene = OrDie(GenerateScene(objects, o), "scene generation");
+      // For "not a Handlebottle", a random other model; models too long for
+      // the middle of the table at the drawn yaw are drawn again.
+      Result<Scene> generated = InvalidArgument("no scene");
+      for (int attempt = 0; attempt < 50 && !generated.ok(); ++attempt) {
+        TargetPlacement t;
+        if (truth != hyps.not_of_interest()) {
+          t.model = "handlebottle";
+          t.yaw_rad = hyps.classes()[0].orientations[hyps.hypothesis(truth).orientation_index].yaw_rad;
+        } else {
+          t.model = others[std::uniform_int_distribution<size_t>(0, others.size() - 1)(rng)];
+          t.yaw_rad = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);
+        }
+        t.fixed = true;
+        o.target = t;
+        generated = GenerateScene(objects, o);
+        if (truth != hyps.not_of_interest()) break;
+      }
+      Scene scene = OrDie(std::move(generated), "scene generation");
       SimScene sim;
       sim.scene = scene;
       sim.truth = truth;

@@ -7,6 +7,8 @@ namespace vantage {
 
 Status ActiveSessionOptions::Validate() const {
   if (!(association_radius_m > 0)) return InvalidArgument("session.association_radius_m must be > 0");
+  if (!(min_overlap_fraction > 0 && min_overlap_fraction <= 1))
+    return InvalidArgument("session.min_overlap_fraction must be in (0, 1]");
   if (!(grid_cell_m > 0)) return InvalidArgument("session.grid_cell_m must be > 0");
   if (!(min_radius_m > 0 && min_radius_m <= default_radius_m && default_radius_m <= max_radius_m))
     return InvalidArgument("session: need 0 < min_radius_m <= default_radius_m <= max_radius_m");
@@ -32,23 +34,40 @@ const TrackedObject* ActiveSession::Find(int id) const {
   return nullptr;
 }
 
-int ActiveSession::Associate(const Vec3& c, const std::vector<TrackedObject>& objects) const {
-  // Cells within the association radius of the centroid's cell, nearest object first.
-  const int r = static_cast<int>(std::ceil(options_.association_radius_m / options_.grid_cell_m));
-  const int cx = static_cast<int>(std::floor(c.x() / options_.grid_cell_m));
-  const int cy = static_cast<int>(std::floor(c.y() / options_.grid_cell_m));
+std::set<std::pair<int, int>> ActiveSession::CellsOf(const ClusterObservation& c) const {
+  auto cell = [&](const Vec3& p) {
+    return std::pair<int, int>{static_cast<int>(std::floor(p.x() / options_.grid_cell_m)),
+                               static_cast<int>(std::floor(p.y() / options_.grid_cell_m))};
+  };
+  std::set<std::pair<int, int>> cells;
+  for (const Vec3& p : c.footprint_W)
+    if (p.allFinite()) cells.insert(cell(p));
+  if (cells.empty()) cells.insert(cell(c.centroid_W));
+  return cells;
+}
+
+int ActiveSession::Associate(const ClusterObservation& c, const std::set<std::pair<int, int>>& cells,
+                             const std::vector<TrackedObject>& objects) const {
   int best = -1;
-  double best_d = options_.association_radius_m;
-  for (int dx = -r; dx <= r; ++dx)
-    for (int dy = -r; dy <= r; ++dy) {
-      auto it = grid_.find({cx + dx, cy + dy});
-      if (it == grid_.end()) continue;
-      for (const auto& o : objects)
-        if (o.id == it->second) {
-          const double d = (o.centroid_W.head<2>() - c.head<2>()).norm();
-          if (d <= best_d) best_d = d, best = o.id;
-        }
+  int best_overlap = 0;
+  for (const auto& o : objects) {
+    int overlap = 0;
+    for (const auto& [x, y] : cells) {
+      bool hit = false;
+      for (int dx = -1; dx <= 1 && !hit; ++dx)
+        for (int dy = -1; dy <= 1 && !hit; ++dy) hit = o.cells.count({x + dx, y + dy}) > 0;
+      overlap += hit;
     }
+    if (overlap > best_overlap) best_overlap = overlap, best = o.id;
+  }
+  if (best >= 0 && best_overlap >= std::max(1.0, options_.min_overlap_fraction * static_cast<double>(cells.size())))
+    return best;
+  best = -1;
+  double best_d = options_.association_radius_m;
+  for (const auto& o : objects) {
+    const double d = (o.centroid_W.head<2>() - c.centroid_W.head<2>()).norm();
+    if (d <= best_d) best_d = d, best = o.id;
+  }
   return best;
 }
 
@@ -59,17 +78,19 @@ Status ActiveSession::Observe(const Pose3& X_WC, const std::vector<ClusterObserv
     const std::string at = "observe: clusters[" + std::to_string(i) + "]";
     if (!c.centroid_W.allFinite()) return InvalidArgument(at + ".centroid_W is not finite");
     if (c.psi < 0 || c.psi >= kNumOcclusionStates) return InvalidArgument(at + ".psi is not an occlusion state");
+    for (const Vec3& p : c.footprint_W)
+      if (!p.allFinite()) return InvalidArgument(at + ".footprint_W has a non-finite point");
     if (c.top_template < -1 || c.top_template >= model_->space().num_templates())
       return InvalidArgument(at + ".top_template " + std::to_string(c.top_template) + " is not a template of the database (" +
                              std::to_string(model_->space().num_templates()) + ")");
   }
   // Work on copies; commit only when every update succeeded.
   std::vector<TrackedObject> objects = objects_;
-  std::map<std::pair<int, int>, int> grid = grid_;
   const int n_views = model_->views().size();
   const Vec3 eye_W = X_WC.translation();
   for (const auto& c : clusters) {
-    int id = Associate(c.centroid_W, objects);
+    const auto cells = CellsOf(c);
+    int id = Associate(c, cells, objects);
     if (id < 0) {
       TrackedObject o;
       o.id = objects.empty() ? 1 : objects.back().id + 1;
@@ -82,8 +103,7 @@ Status ActiveSession::Observe(const Pose3& X_WC, const std::vector<ClusterObserv
     TrackedObject* obj = nullptr;
     for (auto& o : objects)
       if (o.id == id) obj = &o;
-    grid[{static_cast<int>(std::floor(c.centroid_W.x() / options_.grid_cell_m)),
-          static_cast<int>(std::floor(c.centroid_W.y() / options_.grid_cell_m))}] = id;
+    obj->cells.insert(cells.begin(), cells.end());
     if (obj->decided) continue;
     // Running mean of the centroid (it moves as more of the object is seen).
     obj->centroid_W = (obj->centroid_W * obj->measurements + c.centroid_W) / (obj->measurements + 1.0);
@@ -101,7 +121,6 @@ Status ActiveSession::Observe(const Pose3& X_WC, const std::vector<ClusterObserv
     ++obj->measurements;
   }
   objects_ = std::move(objects);
-  grid_ = std::move(grid);
   if (num_observations_ == 0) first_camera_W_ = eye_W;
   ++num_observations_;
   return Status::Ok();

@@ -4,9 +4,13 @@
 //
 // Every observation is a depth image's clusters with the camera pose X_WC.
 // Clusters are associated with objects through a table occupancy grid (sec.
-// 5.6.1): a cluster whose centroid, projected on the table, falls within
-// `association_radius_m` of an object's cell joins that object; otherwise a
-// new object is made. Each undecided object seen is updated by Bayes' rule
+// 5.6.1): every object owns the grid cells its points have covered (their
+// projection on the table plane, z up); a cluster joins the object whose
+// cells it overlaps most (at least `min_overlap_fraction` of its own cells,
+// one cell of slack), else the nearest object whose centroid lies within
+// `association_radius_m`, else it becomes a new object. Cells, not centroids,
+// because the centroid of the visible surface moves by up to the object's
+// radius when the camera goes round it. Each undecided object seen is updated by Bayes' rule
 // with the observation model at the planning viewpoint nearest the camera's
 // direction from the object (lines 7–13; the camera is not turned to face
 // every object — its own orientation is used for the occlusion mapping). A
@@ -16,8 +20,8 @@
 // left it proposes views of unexplored parts of the table (line 25), and then
 // reports that the scene is done.
 
-#include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -31,7 +35,8 @@
 namespace vantage {
 
 struct ActiveSessionOptions {
-  double association_radius_m = 0.06;  // cluster ↔ object, on the table plane
+  double association_radius_m = 0.06;  // cluster ↔ object centroids, on the table plane (fallback)
+  double min_overlap_fraction = 0.2;   // of a cluster's cells that must overlap an object's
   double grid_cell_m = 0.02;           // occupancy grid resolution
   double default_radius_m = 1.0;       // view sphere radius when a camera distance is unusable
   double min_radius_m = 0.4, max_radius_m = 2.0;  // adapted radius ρ = distance camera–object, clamped
@@ -48,6 +53,7 @@ struct ClusterObservation {
   int top_template = -1;       // the VP-Tree's best template, −1 = no detection
   int psi = kNotOccluded;      // occlusion state in the observing camera
   int num_points = 0;
+  std::vector<Vec3> footprint_W;  // points of the cluster (any subset), for the occupancy grid; empty = centroid only
 };
 
 struct TrackedObject {
@@ -61,6 +67,7 @@ struct TrackedObject {
   double decision_probability = 0;
   int last_view = -1;
   double radius_m = 1.0;
+  std::set<std::pair<int, int>> cells;  // occupancy grid cells covered so far
 };
 
 struct NextView {
@@ -92,12 +99,13 @@ class ActiveSession {
   const ObservationModel& model() const { return *model_; }
 
  private:
-  int Associate(const Vec3& centroid_W, const std::vector<TrackedObject>& objects) const;
+  std::set<std::pair<int, int>> CellsOf(const ClusterObservation& c) const;
+  int Associate(const ClusterObservation& c, const std::set<std::pair<int, int>>& cells,
+                const std::vector<TrackedObject>& objects) const;
   const ObservationModel* model_ = nullptr;
   const ViewPolicy* policy_ = nullptr;
   ActiveSessionOptions options_;
   std::vector<TrackedObject> objects_;
-  std::map<std::pair<int, int>, int> grid_;  // occupied cell → object id
   int current_ = -1;                         // object under evaluation (id), −1 = unassigned
   int num_observations_ = 0;
   int explored_ = 0;

@@ -319,6 +319,26 @@ TEST(ActiveSession, TracksObjectsAndDecidesThroughTheLoop) {
   ASSERT_TRUE(session->Observe(X_WC, {{a + Vec3(0.02, 0, 0), bottle_template, kNotOccluded, 500}}).ok());
   ASSERT_EQ(session->objects().size(), 2u);
   EXPECT_EQ(session->objects()[0].measurements, 2);
+  // Seen from the other side, the visible half of the first object has its
+  // centroid 9 cm away, but its footprint overlaps what was seen: same object.
+  {
+    auto s2 = ActiveSession::Create(model, *gmi);
+    ASSERT_TRUE(s2.ok());
+    std::vector<Vec3> near_half, far_half;
+    for (int i = 0; i < 20; ++i)
+      for (int j = 0; j < 10; ++j) {
+        near_half.push_back(Vec3(-0.10 + 0.01 * i, -0.10 + 0.01 * j, 0.1));  // y in [-0.10, 0.00]
+        far_half.push_back(Vec3(-0.10 + 0.01 * i, -0.01 + 0.01 * j, 0.1));   // y in [-0.01, 0.08]
+      }
+    ClusterObservation first{Vec3(0, -0.05, 0.1), bottle_template, kNotOccluded, 200, near_half};
+    ClusterObservation second{Vec3(0, 0.04, 0.1), bottle_template, kNotOccluded, 200, far_half};
+    ASSERT_TRUE(s2->Observe(X_WC, {first}).ok());
+    ASSERT_TRUE(s2->Observe(X_WC, {second}).ok());
+    EXPECT_EQ(s2->objects().size(), 1u);
+    ClusterObservation elsewhere{Vec3(0.5, 0.3, 0.1), bottle_template, kNotOccluded, 200, {Vec3(0.5, 0.3, 0.1)}};
+    ASSERT_TRUE(s2->Observe(X_WC, {elsewhere}).ok());
+    EXPECT_EQ(s2->objects().size(), 2u);
+  }
   // Bad input changes nothing.
   const Belief before = session->objects()[0].belief;
   Pose3 bad = X_WC;
