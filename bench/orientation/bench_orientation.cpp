@@ -6,7 +6,9 @@
 // from a random start until it decides. When it decides "Watercan at θ̂", the
 // surfaces seen so far are aligned with the model by ICP started at θ̂ and the
 // error of the refined orientation is measured with the quaternion metric of
-// sec. 5.7.2. Output: mean error before and after ICP, measurements, the
+// sec. 5.7.2. ICP starts from the 3 most probable orientation hypotheses of the
+// class, each also turned by ±30° in yaw, and keeps the alignment with the
+// most inliers. Output: mean error before and after ICP, measurements, the
 // share of episodes that called the Watercan something else, and a heat map
 // (--png FILE) of the error over (yaw, roll).
 //
@@ -166,11 +168,35 @@ int main(int argc, char** argv) {
       if (t.called_watercan) {
         const Mat3 R_hyp = hyps.R_WO(e.decision);
         t.error_hypothesis_deg = 180 / kPi * OrientationDistance(Quat(R_hyp), Quat(R_WO));
-        // ICP of the accumulated surface (W) to the model (O), from the hypothesis.
-        const Pose3 X_WO0 = MakePose(R_hyp, centre_W - R_hyp * centre_O);
+        // ICP of the accumulated surface (W) to the model (O). Starts: the
+        // class's orientation hypotheses most probable at the end (up to
+        // kStarts), each also turned by ±half a yaw bin, since the truth can
+        // lie anywhere between hypotheses; the alignment with the most inliers
+        // (then the lowest RMSE) wins — chosen from the data, not the truth.
+        constexpr int kStarts = 3;
+        const Belief& final_belief = e.steps.back().belief;
+        std::vector<int> order;
+        for (int h = 0; h < hyps.size(); ++h)
+          if (hyps.hypothesis(h).class_index == 0) order.push_back(h);
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return final_belief[a] > final_belief[b]; });
+        order.erase(std::remove(order.begin(), order.end(), e.decision), order.end());
+        order.insert(order.begin(), e.decision);
+        order.resize(std::min<size_t>(order.size(), kStarts));
         const std::vector<Eigen::Vector3f> sampled = VoxelDownsample(surface_W, 0.004);
-        auto icp = AlignIcp(sampled, model_index, X_WO0.inverse(), IcpOptions{}, &record.samples_O.normals);
-        const Mat3 R_est = icp.ok() ? Mat3(icp->X_TS.inverse().linear()) : R_hyp;
+        Mat3 R_est = R_hyp;
+        double best_inliers = -1, best_rmse = 0;
+        for (int h : order)
+          for (double dyaw : {0.0, -kPi / 6, kPi / 6}) {
+            const Mat3 R0 = RotationFromYawPitchRoll(dyaw, 0, 0) * hyps.R_WO(h);
+            const Pose3 X_WO0 = MakePose(R0, centre_W - R0 * centre_O);
+            auto icp = AlignIcp(sampled, model_index, X_WO0.inverse(), IcpOptions{}, &record.samples_O.normals);
+            if (!icp.ok()) continue;
+            if (icp->inlier_fraction > best_inliers + 1e-9 ||
+                (std::abs(icp->inlier_fraction - best_inliers) <= 1e-9 && icp->rmse_m < best_rmse)) {
+              best_inliers = icp->inlier_fraction, best_rmse = icp->rmse_m;
+              R_est = icp->X_TS.inverse().linear();
+            }
+          }
         t.error_icp_deg = 180 / kPi * OrientationDistance(Quat(R_est), Quat(R_WO));
       }
       const int d = ++done;
