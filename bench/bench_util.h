@@ -54,6 +54,13 @@ inline std::string JsonPathFromArgs(int argc, char** argv) {
   return "";
 }
 
+// The value after `name` on the command line, or `fallback`.
+inline std::string Arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == name) return argv[i + 1];
+  return fallback;
+}
+
 inline bool HasFlag(int argc, char** argv, const char* flag) {
   for (int i = 1; i < argc; ++i)
     if (std::string(argv[i]) == flag) return true;

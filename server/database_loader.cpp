@@ -10,6 +10,7 @@
 #include <fstream>
 #include <mutex>
 
+#include "core/common/fnv1a.h"
 #include "core/mesh/mesh_io.h"
 
 namespace vantage::server {
@@ -17,32 +18,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// FNV-1a, 64 bit, over raw bytes.
-class Fnv1a {
- public:
-  void Bytes(const void* data, size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < n; ++i) h_ = (h_ ^ p[i]) * 0x100000001b3ULL;
-  }
-  template <typename T>
-  void Pod(const T& v) {
-    static_assert(std::is_arithmetic_v<T>);
-    Bytes(&v, sizeof v);
-  }
-  void String(const std::string& s) {
-    Pod<std::uint64_t>(s.size());
-    Bytes(s.data(), s.size());
-  }
-  std::uint64_t value() const { return h_; }
-  std::string Hex() const {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
-    return buf;
-  }
-
- private:
-  std::uint64_t h_ = 0xcbf29ce484222325ULL;
-};
 
 double SecondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -13,6 +13,7 @@
 #include <optional>
 #include <set>
 
+#include "core/common/fnv1a.h"
 #include "core/recognition/segmentation.h"
 #include "server/proto_convert.h"
 #include "server/status_mapping.h"
@@ -29,31 +30,6 @@ constexpr auto kRemoteClassifyTimeout = std::chrono::seconds(30);
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// FNV-1a, 64 bit: the key of a cached .policy file.
-class Fnv1a {
- public:
-  void Bytes(const void* data, size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < n; ++i) h_ = (h_ ^ p[i]) * 0x100000001b3ULL;
-  }
-  template <typename T>
-  void Pod(const T& v) {
-    static_assert(std::is_arithmetic_v<T>);
-    Bytes(&v, sizeof v);
-  }
-  void String(const std::string& s) {
-    Pod<std::uint64_t>(s.size());
-    Bytes(s.data(), s.size());
-  }
-  std::string Hex() const {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
-    return buf;
-  }
-
- private:
-  std::uint64_t h_ = 0xcbf29ce484222325ULL;
-};
 
 // A double's exact bits, for keys.
 std::string Bits(double v) {

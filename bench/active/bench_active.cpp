@@ -37,6 +37,7 @@
 
 using namespace vantage;
 using nlohmann::json;
+using bench::Arg;
 using bench::OrDie;
 using bench::PercentPrinter;
 
@@ -44,11 +45,6 @@ namespace {
 
 constexpr double kPi = 3.141592653589793;
 
-std::string Arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == name) return argv[i + 1];
-  return fallback;
-}
 
 struct SimScene {
   Scene scene;

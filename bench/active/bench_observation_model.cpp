@@ -14,14 +14,10 @@
 
 using namespace vantage;
 using nlohmann::json;
+using bench::Arg;
 using bench::OrDie;
 
 namespace {
-std::string Arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == name) return argv[i + 1];
-  return fallback;
-}
 
 json Speedup() {
   ObjectDatabase objects;

@@ -36,16 +36,12 @@
 
 using namespace vantage;
 using nlohmann::json;
+using bench::Arg;
 using bench::OrDie;
 
 namespace {
 constexpr double kPi = 3.141592653589793;
 
-std::string Arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == name) return argv[i + 1];
-  return fallback;
-}
 
 struct Trial {
   double yaw_deg = 0, roll_deg = 0;

@@ -39,12 +39,7 @@ namespace vantage {
 namespace {
 
 using nlohmann::json;
-
-std::string Arg(int argc, char** argv, const char* name, const std::string& fallback) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == name) return argv[i + 1];
-  return fallback;
-}
+using bench::Arg;
 
 // Database options of this run (--smoothing M sets the surface smoothing radius).
 RecognitionDatabaseOptions g_db_options;
