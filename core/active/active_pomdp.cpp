@@ -1,6 +1,7 @@
 #include "core/active/active_pomdp.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <limits>
 #include <cmath>
@@ -39,15 +40,11 @@ Result<PomdpModel> BuildActivePomdp(const ObservationModel& model, const ActiveP
   for (int h = 0; h < M; ++h) p.action_names.push_back("decide_" + hyps.hypothesis(h).name);
   for (int z = 0; z < Z; ++z) p.observation_names.push_back(model.space().Name(z));
   p.observation_names.push_back("decided");
-  for (auto& n : p.state_names)
-    for (char& c : n)
-      if (c == '@' || c == '=' || c == ',') c = '_';
-  for (auto& n : p.action_names)
-    for (char& c : n)
-      if (c == '@' || c == '=' || c == ',') c = '_';
-  for (auto& n : p.observation_names)
-    for (char& c : n)
-      if (c == '/' || c == '-') c = '_';
+  // Names in .pomdp files are identifiers: letters, digits and '_'.
+  for (auto* names : {&p.state_names, &p.action_names, &p.observation_names})
+    for (auto& n : *names)
+      for (char& c : n)
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
 
   for (int a = 0; a < p.num_actions; ++a) {
     p.transition[a][terminal] = {{terminal, 1.0}};
@@ -75,8 +72,6 @@ Result<PomdpModel> BuildActivePomdp(const ObservationModel& model, const ActiveP
       for (int z = 0; z < Z; ++z) sum += row[z];
       for (int z = 0; z < Z; ++z) obs.push_back({z, row[z] / sum});  // renormalised in double
       p.observation[x2][x2 * M + h] = obs;
-      for (int a = 0; a < p.num_actions; ++a)
-        if (a != x2 && p.observation[a][x2 * M + h].empty()) p.observation[a][x2 * M + h] = {{decided, 1.0}};
     }
   // Rows of states an action cannot reach still need a distribution.
   for (int a = 0; a < p.num_actions; ++a)
