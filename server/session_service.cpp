@@ -811,10 +811,10 @@ grpc::Status SessionServiceImpl::Observe(grpc::ServerContext* context, const v1:
     ActiveSession next = as;
     if (Status u = next.Observe(X_WC, clusters); !u.ok()) return Finish(rpc, t0, ToGrpcStatus(u));
     // The object under evaluation, in the field of view but joined by no
-    // cluster (its centroid seen from this side moved farther than the
-    // association radius, or it is hidden): a fully occluded "no detection"
-    // measurement from this viewpoint. Without it the policy would propose
-    // the same view again and again.
+    // cluster (hidden behind another object, or segmented into a neighbour):
+    // a fully occluded "no detection" measurement from this viewpoint — no
+    // information about its class, but the view counts as visited. Without
+    // it the policy would propose the same view again and again.
     if (const TrackedObject* was = as.Find(as.current_object())) {
       const TrackedObject* now = next.Find(was->id);
       const Vec3 p_C = X_WC.inverse() * now->centroid_W;
