@@ -20,12 +20,11 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "server/database_loader.h"
 #include "server/metrics.h"
+#include "server/server_startup.h"
 #include "server/recognition_service.h"
 
 namespace {
@@ -50,27 +49,6 @@ struct Flags {
   std::string port_file;
 };
 
-// "HOST:PORT" -> "HOST:<port>" (IPv6 "[::1]:0" too).
-std::string WithPort(const std::string& listen, int port) {
-  const auto colon = listen.rfind(':');
-  return (colon == std::string::npos ? listen : listen.substr(0, colon)) + ":" + std::to_string(port);
-}
-
-// Written once both ports are known, atomically (tmp + rename), for scripts
-// and tests that start the server on port 0.
-bool WritePortFile(const std::string& path, const std::string& address, int grpc_port, int metrics_port) {
-  const nlohmann::json j = {{"address", address}, {"grpc_port", grpc_port}, {"metrics_port", metrics_port},
-                            {"pid", static_cast<int>(getpid())}};
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!(f << j.dump() << "\n")) return false;
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  return !ec;
-}
-
 int Run(const Flags& flags) {
   spdlog::set_level(spdlog::level::from_str(flags.log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [vantage-recognition] %v");
@@ -86,18 +64,13 @@ int Run(const Flags& flags) {
     spdlog::error("{}", st.message());
     return 2;
   }
-  DatabaseSource source;
-  source.models_dir = flags.models_dir;
-  source.models_scale = flags.scale;
-  source.database_file = flags.database_file;
-  source.cache_dir = flags.cache_dir;
-  source.training.templates.num_viewpoints = flags.viewpoints;
-  source.training.num_threads = flags.threads;
-  source.training.templates.num_threads = flags.threads;
-  if (Status st = source.training.Validate(); !st.ok()) {
-    spdlog::error("bad training options (--viewpoints, --threads): {}", st.message());
+  auto db_source = DatabaseSourceFromFlags(flags.models_dir, flags.scale, flags.database_file, flags.cache_dir,
+                                           flags.viewpoints, flags.threads);
+  if (!db_source.ok()) {
+    spdlog::error("{}", db_source.status().message());
     return 2;
   }
+  const DatabaseSource source = std::move(db_source).value();
 
   // Signals go to sigwait below, not to whichever thread runs: block them
   // before any thread is created (threads inherit the mask).

@@ -1,0 +1,25 @@
+#pragma once
+// Start-up pieces both servers share: listen addresses, the port file that
+// scripts and tests read when a server starts on port 0, and the recognition
+// database source from the common flags.
+#include <string>
+
+#include "core/common/status.h"
+#include "server/database_loader.h"
+
+namespace vantage::server {
+
+// "HOST:PORT" -> "HOST:<port>" (IPv6 "[::1]:0" too).
+std::string WithPort(const std::string& listen, int port);
+
+// {"address", "grpc_port", "metrics_port", "pid"} as JSON, written atomically
+// (tmp + rename) once both ports are known. False when it cannot be written.
+bool WritePortFile(const std::string& path, const std::string& address, int grpc_port, int metrics_port);
+
+// The database source of --models, --scale, --database, --cache-dir,
+// --viewpoints and --threads; INVALID_ARGUMENT for bad training options.
+Result<DatabaseSource> DatabaseSourceFromFlags(const std::string& models_dir, double scale,
+                                               const std::string& database_file, const std::string& cache_dir,
+                                               int viewpoints, int threads);
+
+}  // namespace vantage::server
