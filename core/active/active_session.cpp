@@ -139,7 +139,8 @@ Result<NextView> ActiveSession::NextBestView() {
         if (!o.decided && o.measurements > 0 && 1.0 - o.belief[none] > best) best = 1.0 - o.belief[none], current_ = o.id;
     }
     if (current_ < 0) break;
-    TrackedObject& obj = *const_cast<TrackedObject*>(Find(current_));
+    TrackedObject& obj = *std::find_if(objects_.begin(), objects_.end(),
+                                       [&](const TrackedObject& o) { return o.id == current_; });
     const PolicyInput in{obj.last_view, &obj.belief, &obj.visited, obj.measurements};
     PolicyAction a = policy_->Next(in, rng_);
     if (!a.decide && obj.measurements >= max_steps) a = DecideNow(*model_, obj.belief);
