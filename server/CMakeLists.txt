@@ -7,7 +7,7 @@ add_library(vantage_recognition_service status_mapping.cpp proto_convert.cpp dat
             recognition_service.cpp server_startup.cpp)
 target_link_libraries(vantage_recognition_service
   PUBLIC vantage_recognition vantage_proto gRPC::grpc++
-  PRIVATE prometheus-cpp::pull spdlog::spdlog nlohmann_json::nlohmann_json)
+  PRIVATE prometheus-cpp::pull spdlog::spdlog nlohmann_json::nlohmann_json CLI11::CLI11)
 
 add_executable(vantage-recognition recognition_main.cpp)
 target_link_libraries(vantage-recognition PRIVATE vantage_recognition_service gRPC::grpc++_reflection

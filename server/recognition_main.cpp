@@ -180,17 +180,8 @@ int main(int argc, char** argv) {
                  "empty = no cache)")
       ->capture_default_str();
   app.add_option("--viewpoints", f.viewpoints, "Training viewpoints per model when training")->capture_default_str();
-  app.add_option("--max-message-mb", f.max_message_mb, "Largest request accepted, MiB (RESOURCE_EXHAUSTED above)")
-      ->capture_default_str();
   app.add_option("--threads", f.threads, "Recognitions computed at once, and training threads")->capture_default_str();
-  app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error or off")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
-  app.add_option("--shutdown-grace-s", f.shutdown_grace_s,
-                 "On SIGTERM/SIGINT, seconds in-flight calls get before they are cancelled")
-      ->capture_default_str();
-  app.add_option("--port-file", f.port_file,
-                 "Write {\"address\", \"grpc_port\", \"metrics_port\", \"pid\"} as JSON here once listening");
+  AddServingOptions(app, &f.max_message_mb, &f.log_level, &f.shutdown_grace_s, &f.port_file);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -26,6 +28,20 @@ bool WritePortFile(const std::string& path, const std::string& address, int grpc
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   return !ec;
+}
+
+void AddServingOptions(CLI::App& app, int* max_message_mb, std::string* log_level, double* shutdown_grace_s,
+                       std::string* port_file) {
+  app.add_option("--max-message-mb", *max_message_mb, "Largest request accepted, MiB (RESOURCE_EXHAUSTED above)")
+      ->capture_default_str();
+  app.add_option("--log-level", *log_level, "trace, debug, info, warn, error or off")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  app.add_option("--shutdown-grace-s", *shutdown_grace_s,
+                 "On SIGTERM/SIGINT, seconds in-flight calls get before they are cancelled")
+      ->capture_default_str();
+  app.add_option("--port-file", *port_file,
+                 "Write {\"address\", \"grpc_port\", \"metrics_port\", \"pid\"} as JSON here once listening");
 }
 
 Result<DatabaseSource> DatabaseSourceFromFlags(const std::string& models_dir, double scale,

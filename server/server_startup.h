@@ -7,7 +7,16 @@
 #include "core/common/status.h"
 #include "server/database_loader.h"
 
+namespace CLI {
+class App;
+}
+
 namespace vantage::server {
+
+// The options every server has: --max-message-mb, --log-level,
+// --shutdown-grace-s and --port-file, bound to the given fields.
+void AddServingOptions(CLI::App& app, int* max_message_mb, std::string* log_level, double* shutdown_grace_s,
+                       std::string* port_file);
 
 // "HOST:PORT" -> "HOST:<port>" (IPv6 "[::1]:0" too).
 std::string WithPort(const std::string& listen, int port);

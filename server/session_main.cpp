@@ -329,17 +329,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-sessions", f.max_sessions, "Sessions open at once (CreateSession is RESOURCE_EXHAUSTED beyond)")
       ->capture_default_str();
-  app.add_option("--max-message-mb", f.max_message_mb, "Largest request accepted, MiB (RESOURCE_EXHAUSTED above)")
-      ->capture_default_str();
   app.add_option("--threads", f.threads, "Training and observation-model threads")->capture_default_str();
-  app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error or off")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
-  app.add_option("--shutdown-grace-s", f.shutdown_grace_s,
-                 "On SIGTERM/SIGINT, seconds in-flight calls get before they are cancelled")
-      ->capture_default_str();
-  app.add_option("--port-file", f.port_file,
-                 "Write {\"address\", \"grpc_port\", \"metrics_port\", \"pid\"} as JSON here once listening");
+  AddServingOptions(app, &f.max_message_mb, &f.log_level, &f.shutdown_grace_s, &f.port_file);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
