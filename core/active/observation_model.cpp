@@ -21,7 +21,9 @@ namespace vantage {
 namespace {
 constexpr const char* kMagic = "vantage-observation-model";
 
-// FNV-1a over the bytes of the values that shape the model.
+// FNV-1a over the bytes of the values that shape the model. (Its own class,
+// not core/common/fnv1a.h: strings hash characters first and the key is
+// unpadded hex, and changing either would orphan every cached model.)
 class KeyHasher {
  public:
   template <typename T>
