@@ -6,14 +6,17 @@
 #include <pcl/features/shot_omp.h>
 #include <pcl/filters/uniform_sampling.h>
 #include <pcl/point_types.h>
-#include <pcl/search/kdtree.h>
+#include <pcl/search/search.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <numeric>
 #include <random>
 
 #include "core/common/random.h"
+#include "core/recognition/radius_grid.h"
 
 namespace vantage {
 
@@ -41,6 +44,70 @@ Status FeatureOptions::Validate() const {
 
 namespace {
 
+// PCL's search interface over a RadiusGrid, so PCL's normal and descriptor
+// estimators find their neighbours on the grid instead of a k-d tree (they
+// only ask for radius searches). Same neighbours, in another order.
+class GridSearch : public pcl::search::Search<pcl::PointXYZ> {
+ public:
+  explicit GridSearch(float cell_m) : pcl::search::Search<pcl::PointXYZ>("GridSearch", false), cell_m_(cell_m) {}
+
+  void setInputCloud(const PointCloudConstPtr& cloud, const IndicesConstPtr& indices = IndicesConstPtr()) override {
+    input_ = cloud;
+    indices_ = indices;
+    if (cloud == grid_cloud_ && indices == grid_indices_ && grid_) return;  // the same surface again
+    const Eigen::Vector3f nan = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+    std::vector<Eigen::Vector3f> pts(cloud->size(), indices ? nan : Eigen::Vector3f::Zero());
+    if (indices) {
+      for (auto i : *indices) pts[i] = (*cloud)[i].getVector3fMap();
+    } else {
+      for (size_t i = 0; i < cloud->size(); ++i) pts[i] = (*cloud)[i].getVector3fMap();
+    }
+    grid_ = std::make_unique<RadiusGrid>(pts, cell_m_);
+    grid_cloud_ = cloud;
+    grid_indices_ = indices;
+  }
+
+  int radiusSearch(const pcl::PointXYZ& point, double radius, pcl::Indices& k_indices,
+                   std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override {
+    k_indices.clear();
+    k_sqr_distances.clear();
+    grid_->ForEachWithin(point.getVector3fMap(), static_cast<float>(radius), [&](int i, float d2) {
+      if (max_nn > 0 && k_indices.size() >= max_nn) return;
+      k_indices.push_back(i);
+      k_sqr_distances.push_back(d2);
+    });
+    return static_cast<int>(k_indices.size());
+  }
+
+  // Not used by the estimators here (they search by radius); exact by brute force.
+  int nearestKSearch(const pcl::PointXYZ& point, int k, pcl::Indices& k_indices,
+                     std::vector<float>& k_sqr_distances) const override {
+    std::vector<std::pair<float, int>> all;
+    const Eigen::Vector3f q = point.getVector3fMap();
+    auto consider = [&](int i) {
+      const Eigen::Vector3f p = (*input_)[i].getVector3fMap();
+      if (p.allFinite()) all.emplace_back((p - q).squaredNorm(), i);
+    };
+    if (indices_) {
+      for (auto i : *indices_) consider(i);
+    } else {
+      for (size_t i = 0; i < input_->size(); ++i) consider(static_cast<int>(i));
+    }
+    const size_t n = std::min<size_t>(all.size(), static_cast<size_t>(std::max(0, k)));
+    std::partial_sort(all.begin(), all.begin() + n, all.end());
+    k_indices.resize(n);
+    k_sqr_distances.resize(n);
+    for (size_t j = 0; j < n; ++j) k_sqr_distances[j] = all[j].first, k_indices[j] = all[j].second;
+    return static_cast<int>(n);
+  }
+
+ private:
+  float cell_m_;
+  std::unique_ptr<RadiusGrid> grid_;
+  PointCloudConstPtr grid_cloud_;
+  IndicesConstPtr grid_indices_;
+};
+
 template <typename Descriptor, int kDim, typename Get>
 void CopyDescriptors(const pcl::PointCloud<Descriptor>& in, const pcl::PointCloud<pcl::PointXYZ>& keypoints, Get get,
                      Features& out) {
@@ -66,7 +133,7 @@ void CopyDescriptors(const pcl::PointCloud<Descriptor>& in, const pcl::PointClou
 template <typename Descriptor, int kDim, typename Estimator, typename Get>
 void Describe(Estimator& estimator, const pcl::PointCloud<pcl::PointXYZ>::Ptr& keypoints,
               const pcl::PointCloud<pcl::PointXYZ>::Ptr& surface, const pcl::PointCloud<pcl::Normal>::Ptr& normals,
-              const pcl::search::KdTree<pcl::PointXYZ>::Ptr& tree, double radius_m, Get get, Features& out) {
+              const pcl::search::Search<pcl::PointXYZ>::Ptr& tree, double radius_m, Get get, Features& out) {
   estimator.setInputCloud(keypoints);
   estimator.setSearchSurface(surface);
   estimator.setInputNormals(normals);
@@ -92,20 +159,24 @@ Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, con
   constexpr size_t kMinPoints = 10;
   if (cloud->size() < kMinPoints) return out;
 
-  auto tree = pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   if (opt.smoothing_radius_m > 0) {
-    tree->setInputCloud(cloud);
+    std::vector<Eigen::Vector3f> pts;
+    pts.reserve(cloud->size());
+    for (const auto& p : *cloud) pts.push_back(p.getVector3fMap());
+    const RadiusGrid grid(pts, static_cast<float>(opt.smoothing_radius_m / 2));
     pcl::PointCloud<pcl::PointXYZ>::Ptr smoothed(new pcl::PointCloud<pcl::PointXYZ>(*cloud));
-    std::vector<int> idx;
-    std::vector<float> d2;
-    for (size_t i = 0; i < cloud->size(); ++i) {
-      if (tree->radiusSearch((*cloud)[i], opt.smoothing_radius_m, idx, d2) <= 1) continue;
+    const float radius = static_cast<float>(opt.smoothing_radius_m);
+    for (size_t i = 0; i < pts.size(); ++i) {
       Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-      for (int j : idx) sum += (*cloud)[j].getVector3fMap();
-      (*smoothed)[i].getVector3fMap() = sum / static_cast<float>(idx.size());
+      int n = 0;
+      grid.ForEachWithin(pts[i], radius, [&](int j, float) { sum += pts[j], ++n; });
+      if (n > 1) (*smoothed)[i].getVector3fMap() = sum / static_cast<float>(n);
     }
     cloud = smoothed;
   }
+  // One grid over the (smoothed) surface serves the normals and the descriptors.
+  auto tree = pcl::make_shared<GridSearch>(static_cast<float>(std::min(opt.normal_radius_m, opt.descriptor_radius_m)));
+  tree->setInputCloud(cloud);
   pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne(opt.num_threads);
   ne.setInputCloud(cloud);
   ne.setSearchMethod(tree);

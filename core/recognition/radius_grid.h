@@ -1,0 +1,78 @@
+#pragma once
+// Fixed-radius neighbour search in 3D on a dense uniform grid.
+//
+// Points are bucketed by cell (compressed rows: one contiguous run of points
+// per cell), so a query visits the few cells that overlap the query's cube
+// and tests contiguous memory. For the radius searches of smoothing, normals
+// and SHOT on an object-sized cloud (a few thousand points, radii of a few
+// centimetres) this is several times faster than a k-d tree, which pays per
+// result for its bookkeeping. Exact: every point within the radius is found,
+// none beyond it. Built once, then safe to query from many threads.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace vantage {
+
+class RadiusGrid {
+ public:
+  // cell_m: the grid spacing, best about half the most used query radius.
+  // It grows if the cloud's bounding box would need too many cells.
+  // Non-finite points are ignored (they are never returned).
+  RadiusGrid(const std::vector<Eigen::Vector3f>& points, float cell_m);
+
+  // Calls visit(index into the input, squared distance) for every point
+  // within radius_m of q (distance <= radius_m), in no particular order.
+  template <typename Visit>
+  void ForEachWithin(const Eigen::Vector3f& q, float radius_m, Visit&& visit) const;
+
+  // The indices and squared distances of the points within radius_m of q,
+  // unsorted; at most max_results of them (0 = all). Returns their number.
+  int Within(const Eigen::Vector3f& q, float radius_m, std::vector<int>* indices, std::vector<float>* sq_distances,
+             int max_results = 0) const;
+
+  float cell_m() const { return cell_m_; }
+  int size() const { return static_cast<int>(points_.size()); }
+
+ private:
+  int CellCoord(float v, int axis) const {
+    const int c = static_cast<int>(std::floor((v - origin_[axis]) * inv_cell_));
+    return c < 0 ? 0 : (c >= dims_[axis] ? dims_[axis] - 1 : c);
+  }
+
+  Eigen::Vector3f origin_ = Eigen::Vector3f::Zero();
+  float cell_m_ = 0, inv_cell_ = 0;
+  int dims_[3] = {0, 0, 0};
+  std::vector<std::uint32_t> cell_start_;  // size cells + 1; points of cell c are [cell_start_[c], cell_start_[c+1])
+  std::vector<Eigen::Vector3f> points_;    // sorted by cell
+  std::vector<int> original_index_;        // input index of points_[i]
+};
+
+template <typename Visit>
+void RadiusGrid::ForEachWithin(const Eigen::Vector3f& q, float radius_m, Visit&& visit) const {
+  if (points_.empty() || !q.allFinite() || !(radius_m >= 0)) return;
+  const float r2 = radius_m * radius_m;
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    // Queries beyond the grid clamp to its border cells; points are only ever
+    // inside it, so nothing is missed.
+    if (q[a] + radius_m < origin_[a] || q[a] - radius_m > origin_[a] + dims_[a] * cell_m_) return;
+    lo[a] = CellCoord(q[a] - radius_m, a);
+    hi[a] = CellCoord(q[a] + radius_m, a);
+  }
+  for (int z = lo[2]; z <= hi[2]; ++z) {
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      // Along x the cells of one row are contiguous in memory: one run.
+      const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
+      const std::uint32_t begin = cell_start_[row + lo[0]], end = cell_start_[row + hi[0] + 1];
+      for (std::uint32_t i = begin; i < end; ++i) {
+        const float d2 = (points_[i] - q).squaredNorm();
+        if (d2 <= r2) visit(original_index_[i], d2);
+      }
+    }
+  }
+}
+
+}  // namespace vantage

@@ -1,0 +1,94 @@
+// The radius grid against brute force: the same neighbours, exactly.
+#include "core/recognition/radius_grid.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <limits>
+#include <random>
+
+namespace vantage {
+namespace {
+
+std::vector<int> BruteForce(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q, float r) {
+  std::vector<int> out;
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (pts[i].allFinite() && (pts[i] - q).squaredNorm() <= r * r) out.push_back(static_cast<int>(i));
+  return out;
+}
+
+void ExpectSameAsBruteForce(const std::vector<Eigen::Vector3f>& pts, float cell_m, std::mt19937& rng, float extent_m) {
+  const RadiusGrid grid(pts, cell_m);
+  std::uniform_real_distribution<float> u(-0.2f * extent_m, 1.2f * extent_m);  // some queries outside the cloud
+  std::uniform_real_distribution<float> radius(0.0f, 0.3f * extent_m);
+  std::vector<int> idx;
+  std::vector<float> d2;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector3f q(u(rng), u(rng), u(rng));
+    const float r = radius(rng);
+    grid.Within(q, r, &idx, &d2);
+    ASSERT_EQ(idx.size(), d2.size());
+    for (size_t k = 0; k < idx.size(); ++k) EXPECT_FLOAT_EQ(d2[k], (pts[idx[k]] - q).squaredNorm());
+    std::sort(idx.begin(), idx.end());
+    ASSERT_EQ(idx, BruteForce(pts, q, r)) << "query " << q.transpose() << " radius " << r;
+  }
+}
+
+TEST(RadiusGrid, FindsExactlyThePointsWithinTheRadius) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 0.3f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 3000; ++i) pts.emplace_back(u(rng), u(rng), u(rng));
+  for (float cell : {0.005f, 0.02f, 0.5f}) ExpectSameAsBruteForce(pts, cell, rng, 0.3f);
+}
+
+TEST(RadiusGrid, PointsOnASurfaceAndOnCellBorders) {
+  // A plane of points on a regular lattice whose spacing equals the cell
+  // size: many points lie exactly on cell borders and at exactly the radius.
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) pts.emplace_back(0.01f * i, 0.01f * j, 0.5f);
+  const RadiusGrid grid(pts, 0.01f);
+  std::vector<int> idx;
+  grid.Within(pts[20 * 40 + 20], 0.02f, &idx, nullptr);
+  EXPECT_EQ(idx.size(), BruteForce(pts, pts[20 * 40 + 20], 0.02f).size());
+  EXPECT_GE(idx.size(), 9u);  // at least the 3×3 block around it
+  std::mt19937 rng(3);
+  ExpectSameAsBruteForce(pts, 0.01f, rng, 0.4f);
+}
+
+TEST(RadiusGrid, IgnoresNonFinitePointsAndQueries) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<Eigen::Vector3f> pts{{0, 0, 0}, {nan, 0, 0}, {0.001f, 0, 0}, {0, std::numeric_limits<float>::infinity(), 0}};
+  const RadiusGrid grid(pts, 0.01f);
+  EXPECT_EQ(grid.size(), 2);
+  std::vector<int> idx;
+  grid.Within({0, 0, 0}, 0.01f, &idx, nullptr);
+  std::sort(idx.begin(), idx.end());
+  EXPECT_EQ(idx, (std::vector<int>{0, 2}));
+  EXPECT_EQ(grid.Within({nan, 0, 0}, 0.01f, &idx, nullptr), 0);
+  EXPECT_EQ(RadiusGrid({}, 0.01f).Within({0, 0, 0}, 1.0f, &idx, nullptr), 0);
+  EXPECT_EQ(RadiusGrid({{nan, nan, nan}}, 0.01f).size(), 0);
+}
+
+TEST(RadiusGrid, AHugeExtentGrowsTheCellsButStaysExact) {
+  // 1 mm cells over 100 m would be 10^15 cells; the grid coarsens itself.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.0f, 100.0f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 2000; ++i) pts.emplace_back(u(rng), u(rng), u(rng));
+  const RadiusGrid grid(pts, 0.001f);
+  EXPECT_GT(grid.cell_m(), 0.001f);
+  ExpectSameAsBruteForce(pts, 0.001f, rng, 100.0f);
+}
+
+TEST(RadiusGrid, MaxResultsCapsTheCount) {
+  std::vector<Eigen::Vector3f> pts(50, Eigen::Vector3f(0.1f, 0.1f, 0.1f));
+  const RadiusGrid grid(pts, 0.01f);
+  std::vector<int> idx;
+  EXPECT_EQ(grid.Within({0.1f, 0.1f, 0.1f}, 0.001f, &idx, nullptr, 7), 7);
+  EXPECT_EQ(grid.Within({0.1f, 0.1f, 0.1f}, 0.001f, &idx, nullptr), 50);
+}
+
+}  // namespace
+}  // namespace vantage
