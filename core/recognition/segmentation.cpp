@@ -5,12 +5,12 @@
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <algorithm>
 #include <cmath>
+
+#include "core/recognition/radius_grid.h"
 
 namespace vantage {
 
@@ -87,21 +87,29 @@ Result<Segmentation> SegmentTabletop(const std::vector<Eigen::Vector3f>& points,
   }
   if (above.size() < static_cast<size_t>(opt.min_cluster_points)) return seg;
 
-  // 2. Objects: Euclidean clusters of what stands on it.
-  auto objects = ToPcl(above);
-  auto tree = pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  tree->setInputCloud(objects);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(opt.cluster_tolerance_m);
-  ec.setMinClusterSize(opt.min_cluster_points);
-  ec.setMaxClusterSize(opt.max_cluster_points);
-  ec.setSearchMethod(tree);
-  ec.setInputCloud(objects);
-  std::vector<pcl::PointIndices> clusters;
-  ec.extract(clusters);
-  for (const auto& c : clusters) {
+  // 2. Objects: Euclidean clusters of what stands on it — the connected
+  //    components of the graph linking points closer than the tolerance,
+  //    grown breadth-first on a radius grid.
+  const float tolerance = static_cast<float>(opt.cluster_tolerance_m);
+  const RadiusGrid grid(above, tolerance);
+  std::vector<char> visited(above.size(), 0);
+  std::vector<int> members;
+  for (size_t seed = 0; seed < above.size(); ++seed) {
+    if (visited[seed]) continue;
+    visited[seed] = 1;
+    members.assign(1, static_cast<int>(seed));
+    for (size_t k = 0; k < members.size(); ++k) {
+      grid.ForEachWithin(above[members[k]], tolerance, [&](int j, float) {
+        if (!visited[j]) visited[j] = 1, members.push_back(j);
+      });
+    }
+    if (static_cast<int>(members.size()) < opt.min_cluster_points ||
+        static_cast<int>(members.size()) > opt.max_cluster_points)
+      continue;
+    std::sort(members.begin(), members.end());
     Cluster out;
-    for (int i : c.indices) {
+    out.points.reserve(members.size());
+    for (int i : members) {
       out.points.push_back(above[i]);
       out.centroid += above[i];
     }
