@@ -269,7 +269,7 @@ int main(int argc, char** argv) {
     const ObservationModel model = bench::ProjectModel(
         setup, OrDie(HypothesisSet::Create({{"handlebottle", YawHypotheses(6)}}), "hypotheses"));
     RecognizerOptions ro;
-    ro.feature_threads = 1;  // scenes are observed in parallel instead
+    ro.num_threads = 1;  // scenes are observed in parallel instead
     const auto recognizer = OrDie(Recognizer::Create(db, objects, ro), "recognizer");
     const double t_scenes = bench::NowSeconds();
     const auto scenes = MakeScenes(objects, model.hypotheses(), per_hypothesis, seed);

@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
               pomdp.policy.alpha_vectors.size());
   const auto policy = MakeNonMyopicPolicy(model, pomdp);
   RecognizerOptions ro;
-  ro.feature_threads = 1;
+  ro.num_threads = 1;
   const auto recognizer = OrDie(Recognizer::Create(setup.db, setup.objects, ro), "recognizer");
   const int m_watercan = setup.db->ModelIndex("watercan");
   const ModelRecord& record = setup.db->models()[m_watercan];

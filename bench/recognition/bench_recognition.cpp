@@ -43,6 +43,7 @@ using bench::Arg;
 
 // Database options of this run (--smoothing M sets the surface smoothing radius).
 RecognitionDatabaseOptions g_db_options;
+RecognizerOptions g_recognizer_options;  // the defaults, or overridden by flags for experiments
 
 std::shared_ptr<const RecognitionDatabase> LoadOrBuild(const ObjectDatabase& objects, const std::string& cache_dir) {
   return bench::LoadOrBuildRecognitionDatabase(objects, g_db_options, cache_dir);
@@ -189,7 +190,7 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
                const std::vector<StageConfig>& configs) {
   std::vector<std::unique_ptr<Recognizer>> recognizers;
   for (const auto& c : configs) {
-    RecognizerOptions o;
+    RecognizerOptions o = g_recognizer_options;
     o.use_grouping = c.grouping;
     o.use_icp = c.icp;
     o.use_verification = c.verification;
@@ -351,8 +352,21 @@ int main(int argc, char** argv) {
   const bool all = part == "all";
   g_db_options.features.smoothing_radius_m = std::stod(Arg(argc, argv, "--smoothing", std::to_string(FeatureOptions().smoothing_radius_m)));
 
+  g_recognizer_options.icp_max_points = std::stoi(Arg(argc, argv, "--icp-points", std::to_string(g_recognizer_options.icp_max_points)));
+  g_recognizer_options.top_templates = std::stoi(Arg(argc, argv, "--top-templates", std::to_string(g_recognizer_options.top_templates)));
+  g_recognizer_options.icp.shrink_per_iteration = std::stod(Arg(argc, argv, "--icp-shrink", std::to_string(g_recognizer_options.icp.shrink_per_iteration)));
+  g_recognizer_options.icp.max_iterations = std::stoi(Arg(argc, argv, "--icp-iterations", std::to_string(g_recognizer_options.icp.max_iterations)));
+  g_recognizer_options.query_max_keypoints = std::stoi(Arg(argc, argv, "--query-keypoints", "0"));
+  g_recognizer_options.num_threads = std::stoi(Arg(argc, argv, "--threads", std::to_string(g_recognizer_options.num_threads)));
+
   nlohmann::json out;
   out["bench"] = "recognition";
+  out["recognizer"] = {{"icp_max_points", g_recognizer_options.icp_max_points},
+                       {"top_templates", g_recognizer_options.top_templates},
+                       {"icp_shrink_per_iteration", g_recognizer_options.icp.shrink_per_iteration},
+                       {"icp_max_iterations", g_recognizer_options.icp.max_iterations},
+                       {"query_max_keypoints", g_recognizer_options.query_max_keypoints},
+                       {"num_threads", g_recognizer_options.num_threads}};
   out["machine"] = bench::Machine();
   out["feature_smoothing_radius_m"] = g_db_options.features.smoothing_radius_m;
   const ObjectDatabase objects = bench::DissertationClasses();
@@ -384,7 +398,10 @@ int main(int argc, char** argv) {
   }
   if (all || part == "scenes") {
     std::printf("\ncluttered scenes (%d)\n", num_scenes);
-    out["scenes"] = RunScenes(db, objects, num_scenes, kStageConfigs);
+    // --full-only: just the whole pipeline (for timing experiments).
+    const auto configs = bench::HasFlag(argc, argv, "--full-only") ? std::vector<StageConfig>{kStageConfigs.back()}
+                                                                   : kStageConfigs;
+    out["scenes"] = RunScenes(db, objects, num_scenes, configs);
   }
   if (part == "baseline") {  // not in "all": brute-force matching takes seconds per cluster
     const int n = std::stoi(Arg(argc, argv, "--baseline-scenes", "10"));

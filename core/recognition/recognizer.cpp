@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <mutex>
+
+#include "core/common/parallel.h"
 
 namespace vantage {
 namespace {
@@ -29,7 +32,8 @@ Status RecognizerOptions::Validate() const {
   VANTAGE_RETURN_IF_ERROR(verification.Validate());
   if (top_templates < 1) return InvalidArgument("recognizer.top_templates must be >= 1");
   if (icp_max_points < 10) return InvalidArgument("recognizer.icp_max_points must be >= 10");
-  if (feature_threads < 1) return InvalidArgument("recognizer.feature_threads must be >= 1");
+  if (query_max_keypoints < 0) return InvalidArgument("recognizer.query_max_keypoints must be >= 0");
+  if (num_threads < 1) return InvalidArgument("recognizer.num_threads must be >= 1");
   if (!(max_descriptor_distance_sq > 0)) return InvalidArgument("recognizer.max_descriptor_distance_sq must be > 0");
   return Status::Ok();
 }
@@ -54,7 +58,8 @@ Result<std::unique_ptr<Recognizer>> Recognizer::Create(std::shared_ptr<const Rec
 
 FeatureOptions Recognizer::QueryFeatureOptions() const {
   FeatureOptions f = db_->options().features;  // exactly as the templates were described ...
-  f.num_threads = options_.feature_threads;    // ... but on more threads
+  f.num_threads = options_.num_threads;        // ... but on more threads
+  if (options_.query_max_keypoints > 0) f.max_keypoints = options_.query_max_keypoints;
   return f;
 }
 
@@ -97,11 +102,24 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
                            std::to_string(depth.height_px) + ", " + std::to_string(depth.depth_m.size()) +
                            " values) does not match the camera (" + std::to_string(camera.width_px) + "x" +
                            std::to_string(camera.height_px) + ")");
-  const auto stopped = [&] { return should_stop && should_stop(); };
-  const auto cancelled = [](const std::string& before) {
-    return Cancelled("recognize: stopped by the caller before " + before);
+  // Workers ask `should_stop` one at a time; the first stop (or error) wins
+  // and names the stage it happened before.
+  std::mutex mutex;
+  bool failed = false;  // guarded by mutex while workers run
+  Status failure;
+  const auto fail = [&](Status status) {
+    std::lock_guard lock(mutex);
+    if (!failed) failed = true, failure = std::move(status);
   };
-  if (stopped()) return cancelled("segmentation");
+  const auto stop_before = [&](const std::string& stage) {
+    std::lock_guard lock(mutex);
+    if (failed) return true;
+    if (!(should_stop && should_stop())) return false;
+    failed = true;
+    failure = Cancelled("recognize: stopped by the caller before " + stage);
+    return true;
+  };
+  if (stop_before("segmentation")) return failure;
   const auto t_start = std::chrono::steady_clock::now();
   RecognitionResult result;
   const OrganisedCloud cloud = DepthToCloud(depth, camera);
@@ -110,103 +128,137 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
   VANTAGE_ASSIGN_OR_RETURN(Segmentation seg, SegmentTabletop(cloud.points_C, options_.segmentation));
   result.table_found = seg.plane_found;
   result.times.segmentation_ms = Ms(t);
-  const std::string of_n = " of " + std::to_string(seg.clusters.size());
-
-  struct Candidate {
-    Detection detection;
-    int mesh_id;
-  };
-  std::vector<Candidate> candidates;
+  const int n_clusters = static_cast<int>(seg.clusters.size());
+  const std::string of_n = " of " + std::to_string(n_clusters);
   const auto& templates = db_->templates();
-  for (int ci = 0; ci < static_cast<int>(seg.clusters.size()); ++ci) {
-    if (stopped()) return cancelled("the features of cluster " + std::to_string(ci) + of_n);
+
+  // 1. Per cluster, in parallel: features, the VP-Tree ranking, and the
+  //    starting poses of the hypotheses (the template's coarse pose, and the
+  //    pose of the largest geometrically consistent group of correspondences).
+  struct PoseJob {
+    int cluster;
+    VpTemplateMatch match;
+    Pose3 X_CO;
+    double icp_rmse_m = 0;
+  };
+  struct ClusterWork {
+    ClusterRanking ranking;
+    std::vector<Eigen::Vector3f> icp_source;  // an even subset: enough to constrain the pose, few enough to be cheap
+    std::vector<PoseJob> jobs;
+    double features_ms = 0, vp_tree_ms = 0, grouping_ms = 0;
+  };
+  std::vector<ClusterWork> work(n_clusters);
+  FeatureOptions feature_options = QueryFeatureOptions();
+  feature_options.num_threads = 1;  // parallel over clusters instead
+  ParallelFor(n_clusters, options_.num_threads, [&](int ci) {
+    if (stop_before("the features of cluster " + std::to_string(ci) + of_n)) return;
     const Cluster& cluster = seg.clusters[ci];
-    ClusterRanking cr;
-    cr.centroid_C = cluster.centroid;
-    cr.num_points = static_cast<int>(cluster.points.size());
-    t = std::chrono::steady_clock::now();
-    VANTAGE_ASSIGN_OR_RETURN(Features f, ComputeFeatures(cluster.points, QueryFeatureOptions()));
-    cr.num_features = f.size();
-    result.times.features_ms += Ms(t);
-    t = std::chrono::steady_clock::now();
+    ClusterWork& w = work[ci];
+    w.ranking.centroid_C = cluster.centroid;
+    w.ranking.num_points = static_cast<int>(cluster.points.size());
+    auto tc = std::chrono::steady_clock::now();
+    Result<Features> f = ComputeFeatures(cluster.points, feature_options);
+    if (!f.ok()) return fail(f.status());
+    w.ranking.num_features = f->size();
+    w.features_ms = Ms(tc);
+    tc = std::chrono::steady_clock::now();
     if (options_.use_vp_tree) {
-      VANTAGE_ASSIGN_OR_RETURN(cr.ranking, db_->tree().Query(f.descriptors, options_.top_templates));
+      auto ranking = db_->tree().Query(f->descriptors, options_.top_templates);
+      if (!ranking.ok()) return fail(ranking.status());
+      w.ranking.ranking = std::move(ranking).value();
     } else {
-      cr.ranking = RankTemplatesByMatches(f.descriptors);
+      w.ranking.ranking = RankTemplatesByMatches(f->descriptors);
     }
-    result.times.vp_tree_ms += Ms(t);
-
-    // ICP runs on an even subset of the cluster: enough points to constrain
-    // the pose, few enough to keep it cheap.
-    std::vector<Eigen::Vector3f> icp_source;
+    w.vp_tree_ms = Ms(tc);
     const size_t stride = std::max<size_t>(1, cluster.points.size() / options_.icp_max_points);
-    for (size_t i = 0; i < cluster.points.size(); i += stride) icp_source.push_back(cluster.points[i]);
+    for (size_t i = 0; i < cluster.points.size(); i += stride) w.icp_source.push_back(cluster.points[i]);
 
-    for (const VpTemplateMatch& match : cr.ranking) {
-      if (stopped())
-        return cancelled("the pose of template " + std::to_string(match.template_index) + " (cluster " +
-                         std::to_string(ci) + of_n + ")");
+    for (const VpTemplateMatch& match : w.ranking.ranking) {
       const TemplateRecord& tmpl = templates[match.template_index];
-      // Starting poses: the template's coarse pose, and the pose of the
-      // largest geometrically consistent group of correspondences.
       std::vector<Pose3> starts{PoseFromTemplate(tmpl, cluster.centroid)};
       if (options_.use_grouping) {
-        t = std::chrono::steady_clock::now();
-        const auto corrs = MatchDescriptors(tmpl.features.descriptors, f.descriptors, options_.max_descriptor_distance_sq);
+        tc = std::chrono::steady_clock::now();
+        const auto corrs = MatchDescriptors(tmpl.features.descriptors, f->descriptors, options_.max_descriptor_distance_sq);
         std::vector<Eigen::Vector3f> model_kp_O;
         model_kp_O.reserve(tmpl.features.keypoints.size());
         const Eigen::Isometry3f X_OT = tmpl.X_OT.cast<float>();
         for (const auto& k : tmpl.features.keypoints) model_kp_O.push_back(X_OT * k);
-        auto groups = GroupCorrespondences(model_kp_O, f.keypoints, corrs, options_.grouping);
+        auto groups = GroupCorrespondences(model_kp_O, f->keypoints, corrs, options_.grouping);
         if (groups.ok() && !groups->empty()) {
           // Without verification to choose, the grouped pose replaces the coarse one.
           if (!options_.use_verification) starts.clear();
           starts.push_back(groups->front().X_SM);
         }
-        result.times.grouping_ms += Ms(t);
+        w.grouping_ms += Ms(tc);
       }
-      for (Pose3 X_CO : starts) {
-        Detection d;
-        d.model_index = match.model_index;
-        d.model = db_->models()[match.model_index].name;
-        d.vp_tree_score = match.score;
-        d.cluster = ci;
-        d.template_index = match.template_index;
-        if (options_.use_icp) {
-          t = std::chrono::steady_clock::now();
-          auto icp = AlignIcp(icp_source, model_indices_[match.model_index], X_CO.inverse(), options_.icp,
-                              &db_->models()[match.model_index].samples_O.normals);
-          if (icp.ok()) {
-            X_CO = icp->X_TS.inverse();
-            d.icp_rmse_m = icp->rmse_m;
-          }
-          result.times.icp_ms += Ms(t);
-        }
-        d.X_CO = X_CO;
-        d.score = -match.score;
-        candidates.push_back({d, mesh_ids_[match.model_index]});
-      }
+      for (const Pose3& X_CO : starts) w.jobs.push_back({ci, match, X_CO});
       if (!options_.use_verification) break;  // without verification: the best template per cluster
     }
-    result.clusters.push_back(std::move(cr));
-  }
+  });
+  if (failed) return failure;
 
+  // 2. Every hypothesis refined by ICP, in parallel.
+  std::vector<PoseJob> jobs;
+  for (ClusterWork& w : work) {
+    result.times.features_ms += w.features_ms;
+    result.times.vp_tree_ms += w.vp_tree_ms;
+    result.times.grouping_ms += w.grouping_ms;
+    jobs.insert(jobs.end(), w.jobs.begin(), w.jobs.end());
+  }
+  std::vector<double> icp_ms(jobs.size(), 0.0);
+  if (options_.use_icp) {
+    ParallelFor(static_cast<int>(jobs.size()), options_.num_threads, [&](int j) {
+      PoseJob& job = jobs[j];
+      if (stop_before("the pose of template " + std::to_string(job.match.template_index) + " (cluster " +
+                      std::to_string(job.cluster) + of_n + ")"))
+        return;
+      const auto tj = std::chrono::steady_clock::now();
+      const int m = job.match.model_index;
+      auto icp = AlignIcp(work[job.cluster].icp_source, model_indices_[m], job.X_CO.inverse(), options_.icp,
+                          &db_->models()[m].samples_O.normals);
+      if (icp.ok()) {
+        job.X_CO = icp->X_TS.inverse();
+        job.icp_rmse_m = icp->rmse_m;
+      }
+      icp_ms[j] = Ms(tj);
+    });
+    if (failed) return failure;
+    for (double ms : icp_ms) result.times.icp_ms += ms;
+  }
+  std::vector<Detection> candidates;
+  std::vector<int> candidate_mesh;
+  for (const PoseJob& job : jobs) {
+    Detection d;
+    d.model_index = job.match.model_index;
+    d.model = db_->models()[job.match.model_index].name;
+    d.vp_tree_score = job.match.score;
+    d.cluster = job.cluster;
+    d.template_index = job.match.template_index;
+    d.icp_rmse_m = job.icp_rmse_m;
+    d.X_CO = job.X_CO;
+    d.score = -job.match.score;
+    candidates.push_back(d);
+    candidate_mesh.push_back(mesh_ids_[job.match.model_index]);
+  }
+  for (ClusterWork& w : work) result.clusters.push_back(std::move(w.ranking));
+
+  // 3. Global hypothesis verification.
   if (options_.use_verification && !candidates.empty()) {
-    if (stopped()) return cancelled("verification");
+    if (stop_before("verification")) return failure;
     t = std::chrono::steady_clock::now();
     std::vector<HypothesisToVerify> hyps;
-    for (const auto& c : candidates) hyps.push_back({c.mesh_id, c.detection.X_CO});
+    for (size_t i = 0; i < candidates.size(); ++i) hyps.push_back({candidate_mesh[i], candidates[i].X_CO});
     VANTAGE_ASSIGN_OR_RETURN(auto verdicts, VerifyHypotheses(depth, camera, *renderer_, hyps, options_.verification));
     for (size_t i = 0; i < candidates.size(); ++i) {
       if (!verdicts[i].kept) continue;
-      Detection d = candidates[i].detection;
+      Detection d = candidates[i];
       d.score = verdicts[i].score;
       d.support_fraction = verdicts[i].support_fraction();
       result.detections.push_back(d);
     }
     result.times.verification_ms = Ms(t);
   } else {
-    for (const auto& c : candidates) result.detections.push_back(c.detection);
+    result.detections = std::move(candidates);
   }
   std::stable_sort(result.detections.begin(), result.detections.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });

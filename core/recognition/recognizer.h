@@ -27,8 +27,13 @@ namespace vantage {
 struct RecognizerOptions {
   SegmentationOptions segmentation;
   int top_templates = 5;                 // templates per cluster turned into hypotheses
-  int icp_max_points = 800;              // cluster points used by ICP (an even subset)
-  int feature_threads = 2;               // OpenMP threads for normals and descriptors of a query
+  int icp_max_points = 500;              // cluster points used by ICP (an even subset)
+  // Threads of one call: Recognize works on clusters, then on pose
+  // hypotheses, in parallel; Classify gives them to PCL's feature estimators.
+  int num_threads = 2;
+  // Keypoints described per query cluster (0 = as many as the templates
+  // have). SHOT dominates the features' cost, in proportion to this.
+  int query_max_keypoints = 0;
   float max_descriptor_distance_sq = 0.25f;  // SHOT descriptors are unit length
   // false: the classic pipeline without the VP-Tree (PCL's correspondence
   // grouping tutorial): every template's descriptors are matched by brute
@@ -38,7 +43,9 @@ struct RecognizerOptions {
   bool use_icp = true;
   bool use_verification = true;
   GroupingOptions grouping;
-  IcpOptions icp;
+  // Every hypothesis is refined; verification picks among them, so 20
+  // iterations (the inlier distance has shrunk to its floor after 13) do.
+  IcpOptions icp{.max_iterations = 20};
   VerificationOptions verification;
   Status Validate() const;
 };
@@ -74,9 +81,10 @@ struct RecognitionResult {
   StageTimes times;
 };
 
-// Asked between stages and between clusters and templates of a Recognize
-// call; returning true stops the call with StatusCode::kCancelled. Lets a
-// server honour its client's deadline. Called from the calling thread only.
+// Asked between stages and before every cluster and pose hypothesis of a
+// Recognize call; returning true stops the call with StatusCode::kCancelled.
+// Lets a server honour its client's deadline. Called by one thread at a
+// time, but possibly by one of the call's worker threads.
 using ShouldStopFn = std::function<bool()>;
 
 class Recognizer {
