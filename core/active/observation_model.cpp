@@ -8,9 +8,9 @@
 #include <limits>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "core/common/binary_io.h"
+#include "core/common/parallel.h"
 #include "core/common/random.h"
 #include "core/recognition/features.h"
 #include "core/recognition/segmentation.h"
@@ -142,69 +142,63 @@ Result<NominalObservationModel> NominalObservationModel::Build(const Recognition
   FeatureOptions features = db.options().features;
   features.num_threads = 1;  // parallel over jobs instead
   const int total = n_views * n_models;
-  std::atomic<int> next{0}, done{0};
+  std::atomic<int> done{0};
   std::mutex mutex;
   Status first_error;
   auto fail = [&](const Status& s) {
     std::lock_guard lock(mutex);
     if (first_error.ok()) first_error = s;
   };
-  auto worker = [&] {
-    for (int job; (job = next.fetch_add(1)) < total;) {
-      {
-        std::lock_guard lock(mutex);
-        if (!first_error.ok()) return;
-      }
-      const int v = job / n_models, m = job % n_models;
-      const Vec3 eye_O = centres[m] + options.radius_m * out.directions_O_[v];
-      const Pose3 X_OC = LookAt(eye_O, centres[m], Vec3::UnitZ());
-      RenderOptions ro;
-      ro.want_labels = false;
-      auto clean = scenes[m]->Render(options.camera, X_OC, ro);
-      if (!clean.ok()) return fail(clean.status());
-      for (int k = 0; k < n_samples; ++k) {
-        RenderOutput noisy = *clean;
-        Status s = ApplyDepthNoise(noisy, options.camera, options.noise,
-                                   DeriveSeed(options.seed, static_cast<std::uint64_t>(job) * n_samples + k));
-        if (!s.ok()) return fail(s);
-        std::vector<Eigen::Vector3f> points;
-        for (int y = 0; y < options.camera.height_px; ++y)
-          for (int x = 0; x < options.camera.width_px; ++x) {
-            const float z = noisy.depth.at(x, y);
-            if (z > 0) points.push_back((options.camera.RayDirection(x, y) * z).cast<float>());
-          }
-        points = VoxelDownsample(points, db.options().cloud_voxel_m);
-        auto f = ComputeFeatures(points, features);
-        if (!f.ok()) return fail(f.status());
-        const ImageExtent extent = ComputeImageExtent(points);
-        for (int psi = 0; psi < kNumOcclusionStates; ++psi) {
-          std::vector<int> rows;
-          if (psi != kFullyOccluded)
-            for (int i = 0; i < f->size(); ++i)
-              if (!InOccludedRegion(f->keypoints[i], psi, extent, options.occlusion.cut_fraction)) rows.push_back(i);
-          int top = -1;
-          if (static_cast<int>(rows.size()) >= options.min_features) {
-            Eigen::MatrixXf d(static_cast<Eigen::Index>(rows.size()), f->descriptors.cols());
-            for (size_t r = 0; r < rows.size(); ++r) d.row(static_cast<Eigen::Index>(r)) = f->descriptors.row(rows[r]);
-            auto ranking = db.tree().Query(d, 1);
-            if (!ranking.ok()) return fail(ranking.status());
-            if (!ranking->empty()) top = (*ranking)[0].template_index;
-          }
-          out.top_[((static_cast<size_t>(v) * n_models + m) * kNumOcclusionStates + psi) * n_samples + k] =
-              static_cast<std::int16_t>(top);
+  ParallelFor(total, options.num_threads, [&](int job) {
+    {
+      std::lock_guard lock(mutex);
+      if (!first_error.ok()) return;
+    }
+    const int v = job / n_models, m = job % n_models;
+    const Vec3 eye_O = centres[m] + options.radius_m * out.directions_O_[v];
+    const Pose3 X_OC = LookAt(eye_O, centres[m], Vec3::UnitZ());
+    RenderOptions ro;
+    ro.want_labels = false;
+    auto clean = scenes[m]->Render(options.camera, X_OC, ro);
+    if (!clean.ok()) return fail(clean.status());
+    for (int k = 0; k < n_samples; ++k) {
+      RenderOutput noisy = *clean;
+      Status s = ApplyDepthNoise(noisy, options.camera, options.noise,
+                                 DeriveSeed(options.seed, static_cast<std::uint64_t>(job) * n_samples + k));
+      if (!s.ok()) return fail(s);
+      std::vector<Eigen::Vector3f> points;
+      for (int y = 0; y < options.camera.height_px; ++y)
+        for (int x = 0; x < options.camera.width_px; ++x) {
+          const float z = noisy.depth.at(x, y);
+          if (z > 0) points.push_back((options.camera.RayDirection(x, y) * z).cast<float>());
         }
-      }
-      const int d = ++done;
-      if (progress) {
-        std::lock_guard lock(mutex);
-        progress(d, total);
+      points = VoxelDownsample(points, db.options().cloud_voxel_m);
+      auto f = ComputeFeatures(points, features);
+      if (!f.ok()) return fail(f.status());
+      const ImageExtent extent = ComputeImageExtent(points);
+      for (int psi = 0; psi < kNumOcclusionStates; ++psi) {
+        std::vector<int> rows;
+        if (psi != kFullyOccluded)
+          for (int i = 0; i < f->size(); ++i)
+            if (!InOccludedRegion(f->keypoints[i], psi, extent, options.occlusion.cut_fraction)) rows.push_back(i);
+        int top = -1;
+        if (static_cast<int>(rows.size()) >= options.min_features) {
+          Eigen::MatrixXf d(static_cast<Eigen::Index>(rows.size()), f->descriptors.cols());
+          for (size_t r = 0; r < rows.size(); ++r) d.row(static_cast<Eigen::Index>(r)) = f->descriptors.row(rows[r]);
+          auto ranking = db.tree().Query(d, 1);
+          if (!ranking.ok()) return fail(ranking.status());
+          if (!ranking->empty()) top = (*ranking)[0].template_index;
+        }
+        out.top_[((static_cast<size_t>(v) * n_models + m) * kNumOcclusionStates + psi) * n_samples + k] =
+            static_cast<std::int16_t>(top);
       }
     }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < std::min(options.num_threads, total); ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+    const int d = ++done;
+    if (progress) {
+      std::lock_guard lock(mutex);
+      progress(d, total);
+    }
+  });
   if (!first_error.ok()) return first_error;
   out.build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -4,9 +4,9 @@
 #include <fstream>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "core/common/binary_io.h"
+#include "core/common/parallel.h"
 #include "core/common/random.h"
 #include "core/recognition/segmentation.h"
 
@@ -58,38 +58,36 @@ Result<RecognitionDatabase> RecognitionDatabase::Build(const ObjectDatabase& obj
                            RenderTemplates(objects, options.templates, [&](int d, int) { report(d); }));
 
   db.templates_.resize(views.size());
-  std::atomic<int> next{0}, done{0};
+  std::atomic<int> done{0};
   std::mutex mutex;
   Status first_error;
-  auto worker = [&] {
-    FeatureOptions fo = options.features;
-    fo.num_threads = 1;
-    for (int i; (i = next.fetch_add(1)) < static_cast<int>(views.size());) {
-      const TemplateView& v = views[i];
-      TemplateRecord& t = db.templates_[i];
-      t.model_index = v.model_index;
-      t.view_index = v.view_index;
-      t.X_OT = v.X_OT;
-      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-      for (const auto& p : v.points_T) sum += p;
-      t.centroid_T = v.points_T.empty() ? sum : Eigen::Vector3f(sum / static_cast<float>(v.points_T.size()));
-      fo.seed = DeriveSeed(options.features.seed, i);
-      auto f = ComputeFeatures(VoxelDownsample(v.points_T, options.cloud_voxel_m), fo);
-      if (!f.ok()) {
-        std::lock_guard lock(mutex);
-        first_error = f.status();
-        return;
-      }
-      t.features = std::move(f).value();
-      const int d = ++done;
+  ParallelFor(static_cast<int>(views.size()), options.num_threads, [&](int i) {
+    {
       std::lock_guard lock(mutex);
-      report(n_views + 2 * d);
+      if (!first_error.ok()) return;
     }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < options.num_threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+    FeatureOptions fo = options.features;
+    fo.num_threads = 1;  // parallel over templates instead
+    const TemplateView& v = views[i];
+    TemplateRecord& t = db.templates_[i];
+    t.model_index = v.model_index;
+    t.view_index = v.view_index;
+    t.X_OT = v.X_OT;
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    for (const auto& p : v.points_T) sum += p;
+    t.centroid_T = v.points_T.empty() ? sum : Eigen::Vector3f(sum / static_cast<float>(v.points_T.size()));
+    fo.seed = DeriveSeed(options.features.seed, i);
+    auto f = ComputeFeatures(VoxelDownsample(v.points_T, options.cloud_voxel_m), fo);
+    if (!f.ok()) {
+      std::lock_guard lock(mutex);
+      first_error = f.status();
+      return;
+    }
+    t.features = std::move(f).value();
+    const int d = ++done;
+    std::lock_guard lock(mutex);
+    report(n_views + 2 * d);
+  });
   if (!first_error.ok()) return first_error;
 
   std::vector<TemplateDescriptors> train;

@@ -2,8 +2,8 @@
 
 #include <atomic>
 #include <mutex>
-#include <thread>
 
+#include "core/common/parallel.h"
 #include "core/geometry/view_sphere.h"
 #include "core/render/renderer.h"
 
@@ -35,50 +35,48 @@ Result<std::vector<TemplateView>> RenderTemplates(const ObjectDatabase& db, cons
     VANTAGE_ASSIGN_OR_RETURN(int id, renderer.AddMesh(m.mesh));
     mesh_ids.push_back(id);
   }
-  std::atomic<int> next{0}, done{0};
+  std::atomic<int> done{0};
   std::mutex status_mutex, progress_mutex;
   Status first_error;
-  auto worker = [&] {
-    for (int mi; (mi = next.fetch_add(1)) < n_models;) {
-      auto scene = renderer.CreateScene();
-      auto inst = scene->AddInstance(mesh_ids[mi], Pose3::Identity(), 1);
-      if (!inst.ok()) {
+  ParallelFor(n_models, options.num_threads, [&](int mi) {
+    {
+      std::lock_guard lock(status_mutex);
+      if (!first_error.ok()) return;
+    }
+    auto scene = renderer.CreateScene();
+    auto inst = scene->AddInstance(mesh_ids[mi], Pose3::Identity(), 1);
+    if (!inst.ok()) {
+      std::lock_guard lock(status_mutex);
+      first_error = inst.status();
+      return;
+    }
+    scene->Commit();
+    const Pose3 X_OC0 = MakePose(Mat3::Identity(), TemplateCentre(db.models()[mi]));
+    RenderOptions ro;
+    ro.want_incidence = false;
+    for (int v = 0; v < sphere.size(); ++v) {
+      TemplateView& t = out[mi * sphere.size() + v];
+      t.model_index = mi;
+      t.view_index = v;
+      t.X_OT = X_OC0 * sphere.viewpoint(v).X_OC;
+      auto r = scene->Render(options.camera, t.X_OT, ro);
+      if (!r.ok()) {
         std::lock_guard lock(status_mutex);
-        first_error = inst.status();
+        first_error = r.status();
         return;
       }
-      scene->Commit();
-      const Pose3 X_OC0 = MakePose(Mat3::Identity(), TemplateCentre(db.models()[mi]));
-      RenderOptions ro;
-      ro.want_incidence = false;
-      for (int v = 0; v < sphere.size(); ++v) {
-        TemplateView& t = out[mi * sphere.size() + v];
-        t.model_index = mi;
-        t.view_index = v;
-        t.X_OT = X_OC0 * sphere.viewpoint(v).X_OC;
-        auto r = scene->Render(options.camera, t.X_OT, ro);
-        if (!r.ok()) {
-          std::lock_guard lock(status_mutex);
-          first_error = r.status();
-          return;
+      for (int y = 0; y < options.camera.height_px; ++y)
+        for (int x = 0; x < options.camera.width_px; ++x) {
+          const float z = r->depth.at(x, y);
+          if (z > 0) t.points_T.push_back((options.camera.RayDirection(x, y) * z).cast<float>());
         }
-        for (int y = 0; y < options.camera.height_px; ++y)
-          for (int x = 0; x < options.camera.width_px; ++x) {
-            const float z = r->depth.at(x, y);
-            if (z > 0) t.points_T.push_back((options.camera.RayDirection(x, y) * z).cast<float>());
-          }
-        const int d = ++done;
-        if (progress) {
-          std::lock_guard lock(progress_mutex);
-          progress(d, total);
-        }
+      const int d = ++done;
+      if (progress) {
+        std::lock_guard lock(progress_mutex);
+        progress(d, total);
       }
     }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < std::min(options.num_threads, n_models); ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+  });
   if (!first_error.ok()) return first_error;
   return out;
 }
