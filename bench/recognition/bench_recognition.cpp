@@ -44,6 +44,9 @@ using bench::Arg;
 // Database options of this run (--smoothing M sets the surface smoothing radius).
 RecognitionDatabaseOptions g_db_options;
 RecognizerOptions g_recognizer_options;  // the defaults, or overridden by flags for experiments
+// Scenes are numbered from here: 0 is the reported test set (seeds 5000+);
+// choose parameters on another range (e.g. --scene-offset 1000), not on it.
+int g_scene_offset = 0;
 
 std::shared_ptr<const RecognitionDatabase> LoadOrBuild(const ObjectDatabase& objects, const std::string& cache_dir) {
   return bench::LoadOrBuildRecognitionDatabase(objects, g_db_options, cache_dir);
@@ -146,6 +149,11 @@ struct SceneStats {
   int gt_visible = 0, detections = 0, true_positives = 0;
   std::vector<double> rot_err_deg, trans_err_cm;
   int add_ok = 0;  // true positives with ADD(-S) < 10% of the diameter
+  // Why the false positives are false: the right model at an object with
+  // fewer than 1,000 visible pixels (not counted as visible), a second
+  // detection of an object already found, the wrong model at an object, or
+  // no object near at all (table edges, fragments).
+  int fp_barely_visible = 0, fp_duplicate = 0, fp_wrong_model = 0, fp_no_object = 0;
   std::vector<double> scene_ms;
   StageTimes stage_sum;
 };
@@ -201,7 +209,7 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
   const PinholeCamera cam;
   NoiseOptions noise;
   noise.kind = NoiseKind::kStructuredLight;
-  for (int s = 0; s < num_scenes; ++s) {
+  for (int s = g_scene_offset; s < g_scene_offset + num_scenes; ++s) {
     RandomEngine rng = MakeEngine(2024, s);
     std::uniform_real_distribution<double> u(0, 1);
     SceneGeneratorOptions so;
@@ -219,10 +227,13 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
       int model;
       Pose3 X_CO;
     };
-    std::vector<Gt> gt;
-    for (size_t i = 0; i < scene->objects.size(); ++i)
-      if (pixels[Scene::LabelOfObject(static_cast<int>(i))] >= 1000)
-        gt.push_back({db->ModelIndex(scene->objects[i].model), X_WC.inverse() * scene->objects[i].X_WO});
+    std::vector<Gt> gt, barely;  // visible (>= 1000 px), and seen but below that
+    for (size_t i = 0; i < scene->objects.size(); ++i) {
+      const int px = pixels[Scene::LabelOfObject(static_cast<int>(i))];
+      const Gt g{db->ModelIndex(scene->objects[i].model), X_WC.inverse() * scene->objects[i].X_WO};
+      if (px >= 1000) gt.push_back(g);
+      else if (px > 0) barely.push_back(g);
+    }
     for (size_t c = 0; c < configs.size(); ++c) {
       auto result = recognizers[c]->Recognize(out.depth, cam);
       if (!result.ok()) continue;
@@ -247,7 +258,20 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
           const double dist = (gt[g].X_CO.translation() - d.X_CO.translation()).norm();
           if (dist < best_dist) best_dist = dist, best = static_cast<int>(g);
         }
-        if (best < 0) continue;
+        if (best < 0) {
+          const auto near = [&](const std::vector<Gt>& objs, bool same_model) {
+            for (const Gt& g : objs) {
+              if (same_model && g.model != d.model_index) continue;
+              if ((g.X_CO.translation() - d.X_CO.translation()).norm() < gate) return true;
+            }
+            return false;
+          };
+          if (near(barely, true)) ++st.fp_barely_visible;
+          else if (near(gt, true)) ++st.fp_duplicate;
+          else if (near(gt, false) || near(barely, false)) ++st.fp_wrong_model;
+          else ++st.fp_no_object;
+          continue;
+        }
         used[best] = 1;
         ++st.true_positives;
         st.trans_err_cm.push_back(100 * best_dist);
@@ -267,14 +291,21 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
     const double recall = st.gt_visible ? static_cast<double>(st.true_positives) / st.gt_visible : 0;
     const double add = st.true_positives ? static_cast<double>(st.add_ok) / st.true_positives : 0;
     const double med_r = bench::Median(st.rot_err_deg), med_t = bench::Median(st.trans_err_cm);
-    std::printf("%-15s %9.3f %9.3f %10.1f° %10.2fcm %10.3f %10.0f\n", configs[c].name, precision, recall, med_r, med_t, add,
-                bench::Median(st.scene_ms));
+    std::printf("%-15s %9.3f %9.3f %10.1f° %10.2fcm %10.3f %10.0f   false positives: %d barely visible, %d duplicate, "
+                "%d wrong model, %d no object\n",
+                configs[c].name, precision, recall, med_r, med_t, add, bench::Median(st.scene_ms), st.fp_barely_visible,
+                st.fp_duplicate, st.fp_wrong_model, st.fp_no_object);
     const double n = std::max<size_t>(1, st.scene_ms.size());
     out[configs[c].name] = {{"precision", precision},
                             {"recall", recall},
                             {"true_positives", st.true_positives},
                             {"detections", st.detections},
                             {"visible_objects", st.gt_visible},
+                            {"false_positives",
+                             {{"right_model_at_barely_visible_object", st.fp_barely_visible},
+                              {"duplicate", st.fp_duplicate},
+                              {"wrong_model", st.fp_wrong_model},
+                              {"no_object_near", st.fp_no_object}}},
                             {"median_rotation_error_deg", med_r},
                             {"median_translation_error_cm", med_t},
                             {"add_under_10pct_of_diameter", add},
@@ -357,6 +388,10 @@ int main(int argc, char** argv) {
   g_recognizer_options.icp.shrink_per_iteration = std::stod(Arg(argc, argv, "--icp-shrink", std::to_string(g_recognizer_options.icp.shrink_per_iteration)));
   g_recognizer_options.icp.max_iterations = std::stoi(Arg(argc, argv, "--icp-iterations", std::to_string(g_recognizer_options.icp.max_iterations)));
   g_recognizer_options.query_max_keypoints = std::stoi(Arg(argc, argv, "--query-keypoints", "0"));
+  g_recognizer_options.verification.min_support_fraction = std::stod(Arg(argc, argv, "--min-support", std::to_string(g_recognizer_options.verification.min_support_fraction)));
+  g_recognizer_options.verification.occlusion_weight = std::stod(Arg(argc, argv, "--occlusion-weight", std::to_string(g_recognizer_options.verification.occlusion_weight)));
+  g_recognizer_options.verification.max_overlap = std::stod(Arg(argc, argv, "--max-overlap", std::to_string(g_recognizer_options.verification.max_overlap)));
+  g_scene_offset = std::stoi(Arg(argc, argv, "--scene-offset", "0"));
   g_recognizer_options.num_threads = std::stoi(Arg(argc, argv, "--threads", std::to_string(g_recognizer_options.num_threads)));
 
   nlohmann::json out;
@@ -366,7 +401,11 @@ int main(int argc, char** argv) {
                        {"icp_shrink_per_iteration", g_recognizer_options.icp.shrink_per_iteration},
                        {"icp_max_iterations", g_recognizer_options.icp.max_iterations},
                        {"query_max_keypoints", g_recognizer_options.query_max_keypoints},
+                       {"min_support_fraction", g_recognizer_options.verification.min_support_fraction},
+                       {"occlusion_weight", g_recognizer_options.verification.occlusion_weight},
+                       {"max_overlap", g_recognizer_options.verification.max_overlap},
                        {"num_threads", g_recognizer_options.num_threads}};
+  out["scene_offset"] = g_scene_offset;
   out["machine"] = bench::Machine();
   out["feature_smoothing_radius_m"] = g_db_options.features.smoothing_radius_m;
   const ObjectDatabase objects = bench::DissertationClasses();
