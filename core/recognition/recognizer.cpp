@@ -51,6 +51,8 @@ Result<std::unique_ptr<Recognizer>> Recognizer::Create(std::shared_ptr<const Rec
     VANTAGE_ASSIGN_OR_RETURN(const ObjectModel* model, objects.Get(m.name));
     VANTAGE_ASSIGN_OR_RETURN(int id, r->renderer_->AddMesh(model->mesh));
     r->mesh_ids_.push_back(id);
+    const auto box = model->mesh.Bounds();
+    r->bounds_.push_back({box.center_m(), 0.5 * box.size_m().norm()});
     r->model_indices_.emplace_back(m.samples_O.points_m);
   }
   return r;
@@ -247,8 +249,13 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     if (stop_before("verification")) return failure;
     t = std::chrono::steady_clock::now();
     std::vector<HypothesisToVerify> hyps;
-    for (size_t i = 0; i < candidates.size(); ++i) hyps.push_back({candidate_mesh[i], candidates[i].X_CO});
-    VANTAGE_ASSIGN_OR_RETURN(auto verdicts, VerifyHypotheses(depth, camera, *renderer_, hyps, options_.verification));
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      const BoundingSphere& b = bounds_[candidates[i].model_index];
+      hyps.push_back({candidate_mesh[i], candidates[i].X_CO, b.centre_O, b.radius_m});
+    }
+    VerificationOptions verification = options_.verification;
+    verification.num_threads = options_.num_threads;
+    VANTAGE_ASSIGN_OR_RETURN(auto verdicts, VerifyHypotheses(depth, camera, *renderer_, hyps, verification));
     for (size_t i = 0; i < candidates.size(); ++i) {
       if (!verdicts[i].kept) continue;
       Detection d = candidates[i];

@@ -113,6 +113,11 @@ class Recognizer {
   RecognizerOptions options_;
   std::unique_ptr<Renderer> renderer_;
   std::vector<int> mesh_ids_;              // per database model
+  struct BoundingSphere {
+    Vec3 centre_O;
+    double radius_m;
+  };
+  std::vector<BoundingSphere> bounds_;     // per database model: contains its mesh
   std::vector<PointIndex> model_indices_;  // surface samples per model, for ICP
 };
 

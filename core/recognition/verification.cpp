@@ -1,9 +1,47 @@
 #include "core/recognition/verification.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
+#include "core/common/parallel.h"
+
 namespace vantage {
+namespace {
+
+// The pixel window [u0, u1) × [v0, v1) of `camera` that a sphere (centre
+// c_C, radius r, camera frame) can project to: the extremes of x/z and y/z
+// over the sphere's bounding box. The whole image when the sphere reaches
+// the camera plane; empty when it is behind the camera.
+struct Window {
+  int u0, v0, u1, v1;
+  bool empty() const { return u1 <= u0 || v1 <= v0; }
+};
+Window ProjectedWindow(const PinholeCamera& camera, const Vec3& c_C, double r) {
+  const Window whole{0, 0, camera.width_px, camera.height_px};
+  if (r <= 0) return whole;
+  if (c_C.z() + r <= 0) return {0, 0, 0, 0};
+  if (c_C.z() - r <= 1e-6) return whole;
+  double x_lo = 1e300, x_hi = -1e300, y_lo = 1e300, y_hi = -1e300;
+  for (double z : {c_C.z() - r, c_C.z() + r}) {
+    for (double dx : {-r, r}) {
+      x_lo = std::min(x_lo, (c_C.x() + dx) / z);
+      x_hi = std::max(x_hi, (c_C.x() + dx) / z);
+    }
+    for (double dy : {-r, r}) {
+      y_lo = std::min(y_lo, (c_C.y() + dy) / z);
+      y_hi = std::max(y_hi, (c_C.y() + dy) / z);
+    }
+  }
+  // Pixel (u, v) looks along ((u − cx)/fx, (v − cy)/fy); one pixel of margin.
+  const auto clamp = [](double v, int hi) { return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(hi))); };
+  return {clamp(std::floor(camera.cx_px + camera.fx_px * x_lo) - 1, camera.width_px),
+          clamp(std::floor(camera.cy_px + camera.fy_px * y_lo) - 1, camera.height_px),
+          clamp(std::ceil(camera.cx_px + camera.fx_px * x_hi) + 2, camera.width_px),
+          clamp(std::ceil(camera.cy_px + camera.fy_px * y_hi) + 2, camera.height_px)};
+}
+
+}  // namespace
 
 Status VerificationOptions::Validate() const {
   if (!(inlier_band_m > 0)) return InvalidArgument("verification.inlier_band_m must be > 0");
@@ -13,6 +51,7 @@ Status VerificationOptions::Validate() const {
     return InvalidArgument("verification.min_support_fraction must be in [0, 1]");
   if (!(max_overlap >= 0 && max_overlap <= 1)) return InvalidArgument("verification.max_overlap must be in [0, 1]");
   if (downsample < 1 || downsample > 16) return InvalidArgument("verification.downsample must be in 1..16");
+  if (num_threads < 1) return InvalidArgument("verification.num_threads must be >= 1");
   return Status::Ok();
 }
 
@@ -40,28 +79,52 @@ Result<std::vector<VerificationResult>> VerifyHypotheses(const DepthImage& obser
   RenderOptions ro;
   ro.want_incidence = false;
   ro.want_labels = false;
-  for (size_t h = 0; h < hypotheses.size(); ++h) {
-    auto scene = renderer.CreateScene();
-    VANTAGE_RETURN_IF_ERROR(scene->AddInstance(hypotheses[h].mesh_id, hypotheses[h].X_CO, 1).status());
-    scene->Commit();
-    VANTAGE_ASSIGN_OR_RETURN(RenderOutput r, scene->Render(small, Pose3::Identity(), ro));
+  std::vector<Status> errors(hypotheses.size());
+  ParallelFor(static_cast<int>(hypotheses.size()), opt.num_threads, [&](int h) {
+    const HypothesisToVerify& hyp = hypotheses[h];
+    // Render only the window the hypothesis can cover: a camera with the
+    // same rays whose image is that window.
+    const Window w =
+        ProjectedWindow(small, hyp.X_CO * hyp.bounding_centre_O, hyp.bounding_radius_m);
     VerificationResult& res = results[h];
-    for (size_t i = 0; i < obs.size(); ++i) {
-      const float predicted = r.depth.depth_m[i];
-      if (predicted <= 0) continue;
-      ++res.rendered_px;
-      const float seen = obs[i];
-      if (seen <= 0) continue;  // no return: neither support nor contradiction
-      if (std::abs(seen - predicted) <= opt.inlier_band_m) {
-        ++res.support_px;
-        explained[h].push_back(static_cast<int>(i));
-      } else if (predicted < seen - opt.occlusion_margin_m) {
-        ++res.occluding_px;
+    if (w.empty()) return;
+    PinholeCamera window_camera = small;
+    window_camera.width_px = w.u1 - w.u0;
+    window_camera.height_px = w.v1 - w.v0;
+    window_camera.cx_px -= w.u0;
+    window_camera.cy_px -= w.v0;
+    auto scene = renderer.CreateScene();
+    auto added = scene->AddInstance(hyp.mesh_id, hyp.X_CO, 1);
+    if (!added.ok()) {
+      errors[h] = added.status();
+      return;
+    }
+    scene->Commit();
+    auto r = scene->Render(window_camera, Pose3::Identity(), ro);
+    if (!r.ok()) {
+      errors[h] = r.status();
+      return;
+    }
+    for (int v = w.v0; v < w.v1; ++v) {
+      for (int u = w.u0; u < w.u1; ++u) {
+        const float predicted = r->depth.depth_m[static_cast<size_t>(v - w.v0) * window_camera.width_px + (u - w.u0)];
+        if (predicted <= 0) continue;
+        ++res.rendered_px;
+        const size_t i = static_cast<size_t>(v) * small.width_px + u;
+        const float seen = obs[i];
+        if (seen <= 0) continue;  // no return: neither support nor contradiction
+        if (std::abs(seen - predicted) <= opt.inlier_band_m) {
+          ++res.support_px;
+          explained[h].push_back(static_cast<int>(i));
+        } else if (predicted < seen - opt.occlusion_margin_m) {
+          ++res.occluding_px;
+        }
       }
     }
     res.score = res.support_px - opt.occlusion_weight * res.occluding_px;
     res.accepted = res.rendered_px > 0 && res.support_fraction() >= opt.min_support_fraction && res.score > 0;
-  }
+  });
+  for (const Status& e : errors) VANTAGE_RETURN_IF_ERROR(e);
   // Non-maximum suppression over the conflict graph, best score first.
   std::vector<size_t> order(hypotheses.size());
   std::iota(order.begin(), order.end(), 0);

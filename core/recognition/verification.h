@@ -31,12 +31,18 @@ struct VerificationOptions {
   double min_support_fraction = 0.35;
   double max_overlap = 0.3;
   int downsample = 2;                  // verify at 1/downsample resolution (speed)
+  int num_threads = 1;                 // hypotheses rendered in parallel
   Status Validate() const;
 };
 
 struct HypothesisToVerify {
   int mesh_id = 0;   // in the Renderer passed to VerifyHypotheses
   Pose3 X_CO;
+  // A sphere that contains the mesh, in the object frame. When given
+  // (radius > 0), only the image window it projects to is rendered; the
+  // result is the same, the cost proportional to the object's image size.
+  Vec3 bounding_centre_O = Vec3::Zero();
+  double bounding_radius_m = 0;
 };
 
 struct VerificationResult {

@@ -213,3 +213,57 @@ TEST(Icp, PointToPlaneRecoversAKnownPerturbationExactly) {
 }
 }  // namespace
 }  // namespace vantage
+
+namespace vantage {
+namespace {
+// Rendering only the window a hypothesis' bounding sphere projects to changes
+// nothing: every count equals that of the whole-image rendering, also for a
+// hypothesis cut by the image border, one close to the camera and one behind
+// it, on one thread or several.
+TEST(Verification, TheBoundingWindowGivesTheSameCountsAsTheWholeImage) {
+  Renderer r;
+  const ObjectModel& model = *ObjectDatabase::Builtin().Find("watercan");
+  const int can = *r.AddMesh(model.mesh);
+  const int wall = *r.AddMesh(mesh::Box({3, 3, 0.02}));
+  auto scene = r.CreateScene();
+  const Pose3 X_CO = MakePose(RotationFromYawPitchRoll(0.3, 0, -1.6), Vec3(0, 0.05, 1.0));
+  ASSERT_TRUE(scene->AddInstance(can, X_CO, 1).ok());
+  ASSERT_TRUE(scene->AddInstance(wall, MakePose(Mat3::Identity(), Vec3(0, 0, 1.6)), 2).ok());
+  scene->Commit();
+  const PinholeCamera cam;
+  auto observed = scene->Render(cam, Pose3::Identity());
+  ASSERT_TRUE(observed.ok());
+
+  const auto box = model.mesh.Bounds();
+  const Vec3 centre_O = box.center_m();
+  const double radius = 0.5 * box.size_m().norm();
+  const std::vector<Pose3> poses = {X_CO,
+                                    MakePose(X_CO.linear(), Vec3(0.05, 0.0, 1.02)),
+                                    MakePose(X_CO.linear(), Vec3(0.55, 0.05, 1.0)),   // cut by the right border
+                                    MakePose(X_CO.linear(), Vec3(0, 0.05, 0.25)),     // the sphere nearly reaches the camera
+                                    MakePose(X_CO.linear(), Vec3(0, 0.05, -1.0))};    // behind the camera
+  std::vector<HypothesisToVerify> whole, windowed;
+  for (const Pose3& p : poses) {
+    whole.push_back({can, p});
+    windowed.push_back({can, p, centre_O, radius});
+  }
+  for (int threads : {1, 2}) {
+    VerificationOptions o;
+    o.num_threads = threads;
+    auto a = VerifyHypotheses(observed->depth, cam, r, whole, o);
+    auto b = VerifyHypotheses(observed->depth, cam, r, windowed, o);
+    ASSERT_TRUE(a.ok() && b.ok());
+    for (size_t h = 0; h < poses.size(); ++h) {
+      SCOPED_TRACE(testing::Message() << "hypothesis " << h << ", " << threads << " threads");
+      EXPECT_EQ((*a)[h].rendered_px, (*b)[h].rendered_px);
+      EXPECT_EQ((*a)[h].support_px, (*b)[h].support_px);
+      EXPECT_EQ((*a)[h].occluding_px, (*b)[h].occluding_px);
+      EXPECT_EQ((*a)[h].kept, (*b)[h].kept);
+    }
+    EXPECT_GT((*a)[0].rendered_px, 100);
+    EXPECT_GT((*a)[2].rendered_px, 0);  // partly in the image
+    EXPECT_EQ((*a)[4].rendered_px, 0);
+  }
+}
+}  // namespace
+}  // namespace vantage
