@@ -18,6 +18,7 @@ Status SegmentationOptions::Validate() const {
   if (!(voxel_m >= 0)) return InvalidArgument("segmentation.voxel_m must be >= 0");
   if (!(plane_distance_m > 0)) return InvalidArgument("segmentation.plane_distance_m must be > 0");
   if (plane_iterations < 1) return InvalidArgument("segmentation.plane_iterations must be >= 1");
+  if (ransac_max_points < 0) return InvalidArgument("segmentation.ransac_max_points must be >= 0");
   if (!(cluster_tolerance_m > 0)) return InvalidArgument("segmentation.cluster_tolerance_m must be > 0");
   if (min_cluster_points < 1 || max_cluster_points < min_cluster_points)
     return InvalidArgument("segmentation: need 1 <= min_cluster_points <= max_cluster_points");
@@ -59,7 +60,12 @@ Result<Segmentation> SegmentTabletop(const std::vector<Eigen::Vector3f>& points,
   if (sampled.size() < static_cast<size_t>(opt.min_cluster_points)) return seg;
   auto cloud = ToPcl(sampled);
 
-  // 1. The table: the dominant plane.
+  // 1. The table: the dominant plane, found by RANSAC on an even subset of
+  //    at most ransac_max_points (scoring a plane against every point costs
+  //    more than it tells), its inliers then counted over all points.
+  pcl::IndicesPtr subset(new pcl::Indices);
+  const size_t step = opt.ransac_max_points > 0 ? std::max<size_t>(1, sampled.size() / opt.ransac_max_points) : 1;
+  for (size_t i = 0; i < sampled.size(); i += step) subset->push_back(static_cast<int>(i));
   pcl::SACSegmentation<pcl::PointXYZ> sac;
   sac.setOptimizeCoefficients(true);
   sac.setModelType(pcl::SACMODEL_PLANE);
@@ -67,19 +73,21 @@ Result<Segmentation> SegmentTabletop(const std::vector<Eigen::Vector3f>& points,
   sac.setDistanceThreshold(opt.plane_distance_m);
   sac.setMaxIterations(opt.plane_iterations);
   sac.setInputCloud(cloud);
+  sac.setIndices(subset);
   pcl::PointIndices inliers;
   pcl::ModelCoefficients coeffs;
   sac.segment(inliers, coeffs);
   std::vector<Eigen::Vector3f> above;
-  if (coeffs.values.size() == 4 && inliers.indices.size() >= opt.min_plane_fraction * sampled.size()) {
+  if (coeffs.values.size() == 4 && inliers.indices.size() >= opt.min_plane_fraction * subset->size()) {
     Eigen::Vector4f plane(coeffs.values[0], coeffs.values[1], coeffs.values[2], coeffs.values[3]);
     plane /= plane.head<3>().norm();
     if (plane.w() < 0) plane = -plane;  // the sensor (origin) on the positive side: n·0 + d > 0
     seg.plane_found = true;
     seg.plane = plane;
-    seg.plane_inliers = static_cast<int>(inliers.indices.size());
+    const float band = static_cast<float>(opt.plane_distance_m);
     for (const auto& p : sampled) {
       const float h = plane.head<3>().dot(p) + plane.w();
+      if (std::abs(h) <= band) ++seg.plane_inliers;
       if (h >= opt.min_height_m && h <= opt.max_height_m) above.push_back(p);
     }
   } else {
@@ -91,7 +99,7 @@ Result<Segmentation> SegmentTabletop(const std::vector<Eigen::Vector3f>& points,
   //    components of the graph linking points closer than the tolerance,
   //    grown breadth-first on a radius grid.
   const float tolerance = static_cast<float>(opt.cluster_tolerance_m);
-  const RadiusGrid grid(above, tolerance);
+  const RadiusGrid grid(above, tolerance / 2);
   std::vector<char> visited(above.size(), 0);
   std::vector<int> members;
   for (size_t seed = 0; seed < above.size(); ++seed) {

@@ -17,6 +17,7 @@ struct SegmentationOptions {
   double voxel_m = 0.003;             // downsampling before everything else (0 = off)
   double plane_distance_m = 0.008;    // RANSAC inlier band of the table plane
   int plane_iterations = 300;
+  int ransac_max_points = 20000;      // RANSAC scores planes on an even subset of this size (0 = all points)
   double min_plane_fraction = 0.15;   // a plane with fewer inliers is not a table
   double min_height_m = 0.006;        // keep points at least this far above the plane ...
   double max_height_m = 1.2;          // ... and at most this far
