@@ -154,23 +154,38 @@ TEST(Icp, RejectsBadInput) {
   EXPECT_EQ(AlignIcp(pts, PointIndex(pts), nan).status().code(), StatusCode::kInvalidArgument);
 }
 
+// The observed scene of the verification tests: the watercan in front of a
+// back wall, seen by the default camera at the origin.
+struct CanBeforeWall {
+  Renderer renderer;
+  int can = -1;
+  Pose3 X_CO = MakePose(RotationFromYawPitchRoll(0.3, 0, -1.6), Vec3(0, 0.05, 1.0));
+  PinholeCamera camera;
+  DepthImage observed;
+  CanBeforeWall() {
+    can = *renderer.AddMesh(ObjectDatabase::Builtin().Find("watercan")->mesh);
+    const int wall = *renderer.AddMesh(mesh::Box({3, 3, 0.02}));
+    auto scene = renderer.CreateScene();
+    EXPECT_TRUE(scene->AddInstance(can, X_CO, 1).ok());
+    EXPECT_TRUE(scene->AddInstance(wall, MakePose(Mat3::Identity(), Vec3(0, 0, 1.6)), 2).ok());
+    scene->Commit();
+    auto out = scene->Render(camera, Pose3::Identity());
+    EXPECT_TRUE(out.ok());
+    if (out.ok()) observed = out->depth;
+  }
+};
+
 TEST(Verification, AcceptsTheTruthAndRejectsAHypothesisThatHidesObservedPoints) {
-  Renderer r;
-  const int can = *r.AddMesh(ObjectDatabase::Builtin().Find("watercan")->mesh);
-  const int wall = *r.AddMesh(mesh::Box({3, 3, 0.02}));
-  // The observed scene: the can in front of a back wall.
-  auto scene = r.CreateScene();
-  const Pose3 X_CO = MakePose(RotationFromYawPitchRoll(0.3, 0, -1.6), Vec3(0, 0.05, 1.0));
-  ASSERT_TRUE(scene->AddInstance(can, X_CO, 1).ok());
-  ASSERT_TRUE(scene->AddInstance(wall, MakePose(Mat3::Identity(), Vec3(0, 0, 1.6)), 2).ok());
-  scene->Commit();
-  const PinholeCamera cam;
-  auto observed = scene->Render(cam, Pose3::Identity());
-  ASSERT_TRUE(observed.ok());
+  CanBeforeWall s;
+  Renderer& r = s.renderer;
+  const int can = s.can;
+  const Pose3 X_CO = s.X_CO;
+  const PinholeCamera& cam = s.camera;
+  ASSERT_GT(s.observed.depth_m.size(), 0u);
 
   const Pose3 shifted = MakePose(X_CO.linear(), Vec3(0.3, 0.05, 1.0));    // beside the can, in front of the wall
   const Pose3 in_front = MakePose(X_CO.linear(), Vec3(0, 0.05, 0.7));     // 30 cm closer: would hide the can
-  auto v = VerifyHypotheses(observed->depth, cam, r, {{can, X_CO}, {can, shifted}, {can, in_front}});
+  auto v = VerifyHypotheses(s.observed, cam, r, {{can, X_CO}, {can, shifted}, {can, in_front}});
   ASSERT_TRUE(v.ok()) << v.status().ToString();
   EXPECT_TRUE((*v)[0].accepted);
   EXPECT_TRUE((*v)[0].kept);
@@ -180,11 +195,11 @@ TEST(Verification, AcceptsTheTruthAndRejectsAHypothesisThatHidesObservedPoints) 
   EXPECT_GT((*v)[2].occluding_px, (*v)[2].rendered_px / 2);
 
   // Two copies of the true hypothesis conflict: only one survives.
-  auto dup = VerifyHypotheses(observed->depth, cam, r, {{can, X_CO}, {can, X_CO}});
+  auto dup = VerifyHypotheses(s.observed, cam, r, {{can, X_CO}, {can, X_CO}});
   ASSERT_TRUE(dup.ok());
   EXPECT_NE((*dup)[0].kept, (*dup)[1].kept);
 
-  DepthImage wrong = observed->depth;
+  DepthImage wrong = s.observed;
   wrong.width_px = 10;
   EXPECT_EQ(VerifyHypotheses(wrong, cam, r, {}).status().code(), StatusCode::kInvalidArgument);
 }
@@ -221,18 +236,13 @@ namespace {
 // hypothesis cut by the image border, one close to the camera and one behind
 // it, on one thread or several.
 TEST(Verification, TheBoundingWindowGivesTheSameCountsAsTheWholeImage) {
-  Renderer r;
+  CanBeforeWall s;
+  Renderer& r = s.renderer;
   const ObjectModel& model = *ObjectDatabase::Builtin().Find("watercan");
-  const int can = *r.AddMesh(model.mesh);
-  const int wall = *r.AddMesh(mesh::Box({3, 3, 0.02}));
-  auto scene = r.CreateScene();
-  const Pose3 X_CO = MakePose(RotationFromYawPitchRoll(0.3, 0, -1.6), Vec3(0, 0.05, 1.0));
-  ASSERT_TRUE(scene->AddInstance(can, X_CO, 1).ok());
-  ASSERT_TRUE(scene->AddInstance(wall, MakePose(Mat3::Identity(), Vec3(0, 0, 1.6)), 2).ok());
-  scene->Commit();
-  const PinholeCamera cam;
-  auto observed = scene->Render(cam, Pose3::Identity());
-  ASSERT_TRUE(observed.ok());
+  const int can = s.can;
+  const Pose3 X_CO = s.X_CO;
+  const PinholeCamera& cam = s.camera;
+  ASSERT_GT(s.observed.depth_m.size(), 0u);
 
   const auto box = model.mesh.Bounds();
   const Vec3 centre_O = box.center_m();
@@ -250,8 +260,8 @@ TEST(Verification, TheBoundingWindowGivesTheSameCountsAsTheWholeImage) {
   for (int threads : {1, 2}) {
     VerificationOptions o;
     o.num_threads = threads;
-    auto a = VerifyHypotheses(observed->depth, cam, r, whole, o);
-    auto b = VerifyHypotheses(observed->depth, cam, r, windowed, o);
+    auto a = VerifyHypotheses(s.observed, cam, r, whole, o);
+    auto b = VerifyHypotheses(s.observed, cam, r, windowed, o);
     ASSERT_TRUE(a.ok() && b.ok());
     for (size_t h = 0; h < poses.size(); ++h) {
       SCOPED_TRACE(testing::Message() << "hypothesis " << h << ", " << threads << " threads");
