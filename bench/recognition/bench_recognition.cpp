@@ -19,16 +19,15 @@
 // Options: --json FILE, --db-cache DIR (trained databases are cached there),
 //          --smoothing M (surface smoothing radius of the features, metres),
 //          --scenes N (default 50), --quick (fewer queries and scenes).
-#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <random>
-#include <thread>
 
 #include "bench_databases.h"
 #include "bench_util.h"
+#include "core/common/parallel.h"
 #include "core/common/random.h"
 #include "core/recognition/recognizer.h"
 #include "core/render/noise.h"
@@ -109,25 +108,18 @@ ClassificationRun Classify(const Recognizer& rec, const ObjectDatabase& objects,
     }
     jobs.push_back({t.model_index, t.view_index, X});
   }
-  std::atomic<int> next{0};
   std::mutex mutex;
   const double t0 = bench::NowSeconds();
-  auto worker = [&] {
-    for (int j; (j = next.fetch_add(1)) < static_cast<int>(jobs.size());) {
-      const Job& job = jobs[j];
-      const auto pts = RenderView(*scenes[job.model], db.options().templates.camera, job.X_OC, sigma_m, DeriveSeed(99, j));
-      auto r = rec.Classify(pts, 1);
-      const int predicted = (r.ok() && !r->ranking.empty()) ? r->ranking.front().model_index : -1;
-      std::lock_guard lock(mutex);
-      ++run.queries;
-      if (predicted == job.model) ++run.correct;
-      if (predicted >= 0) ++run.confusion[job.model][predicted];
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < 2; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+  ParallelFor(static_cast<int>(jobs.size()), 2, [&](int j) {
+    const Job& job = jobs[j];
+    const auto pts = RenderView(*scenes[job.model], db.options().templates.camera, job.X_OC, sigma_m, DeriveSeed(99, j));
+    auto r = rec.Classify(pts, 1);
+    const int predicted = (r.ok() && !r->ranking.empty()) ? r->ranking.front().model_index : -1;
+    std::lock_guard lock(mutex);
+    ++run.queries;
+    if (predicted == job.model) ++run.correct;
+    if (predicted >= 0) ++run.confusion[job.model][predicted];
+  });
   run.seconds = bench::NowSeconds() - t0;
   return run;
 }

@@ -69,14 +69,8 @@ class GridSearch : public pcl::search::Search<pcl::PointXYZ> {
 
   int radiusSearch(const pcl::PointXYZ& point, double radius, pcl::Indices& k_indices,
                    std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override {
-    k_indices.clear();
-    k_sqr_distances.clear();
-    grid_->ForEachWithin(point.getVector3fMap(), static_cast<float>(radius), [&](int i, float d2) {
-      if (max_nn > 0 && k_indices.size() >= max_nn) return;
-      k_indices.push_back(i);
-      k_sqr_distances.push_back(d2);
-    });
-    return static_cast<int>(k_indices.size());
+    return grid_->Within(point.getVector3fMap(), static_cast<float>(radius), &k_indices, &k_sqr_distances,
+                         static_cast<int>(max_nn));
   }
 
   // Not used by the estimators here (they search by radius); exact by brute force.

@@ -141,7 +141,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     int cluster;
     VpTemplateMatch match;
     Pose3 X_CO;
-    double icp_rmse_m = 0;
+    double icp_rmse_m = 0, icp_ms = 0;
   };
   struct ClusterWork {
     ClusterRanking ranking;
@@ -207,7 +207,6 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     result.times.grouping_ms += w.grouping_ms;
     jobs.insert(jobs.end(), w.jobs.begin(), w.jobs.end());
   }
-  std::vector<double> icp_ms(jobs.size(), 0.0);
   if (options_.use_icp) {
     ParallelFor(static_cast<int>(jobs.size()), options_.num_threads, [&](int j) {
       PoseJob& job = jobs[j];
@@ -222,13 +221,12 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
         job.X_CO = icp->X_TS.inverse();
         job.icp_rmse_m = icp->rmse_m;
       }
-      icp_ms[j] = Ms(tj);
+      job.icp_ms = Ms(tj);
     });
     if (failed) return failure;
-    for (double ms : icp_ms) result.times.icp_ms += ms;
+    for (const PoseJob& job : jobs) result.times.icp_ms += job.icp_ms;
   }
   std::vector<Detection> candidates;
-  std::vector<int> candidate_mesh;
   for (const PoseJob& job : jobs) {
     Detection d;
     d.model_index = job.match.model_index;
@@ -240,7 +238,6 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     d.X_CO = job.X_CO;
     d.score = -job.match.score;
     candidates.push_back(d);
-    candidate_mesh.push_back(mesh_ids_[job.match.model_index]);
   }
   for (ClusterWork& w : work) result.clusters.push_back(std::move(w.ranking));
 
@@ -251,7 +248,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     std::vector<HypothesisToVerify> hyps;
     for (size_t i = 0; i < candidates.size(); ++i) {
       const BoundingSphere& b = bounds_[candidates[i].model_index];
-      hyps.push_back({candidate_mesh[i], candidates[i].X_CO, b.centre_O, b.radius_m});
+      hyps.push_back({mesh_ids_[candidates[i].model_index], candidates[i].X_CO, b.centre_O, b.radius_m});
     }
     VerificationOptions verification = options_.verification;
     verification.num_threads = options_.num_threads;
