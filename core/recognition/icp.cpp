@@ -79,8 +79,8 @@ Result<IcpResult> AlignIcp(const std::vector<Eigen::Vector3f>& source, const Poi
     const float thr_sq = static_cast<float>(threshold * threshold);
     pairs.clear();
     for (int i = 0; i < static_cast<int>(source.size()); ++i) {
-      const auto [j, d2] = target.Nearest(X * source[i]);
-      if (j >= 0 && d2 <= thr_sq) pairs.push_back({d2, i, j});
+      const auto [j, d2] = target.NearestWithin(X * source[i], thr_sq);
+      if (j >= 0) pairs.push_back({d2, i, j});
     }
     if (static_cast<int>(pairs.size()) < opt.min_pairs) break;
     const size_t keep = std::max<size_t>(opt.min_pairs, static_cast<size_t>(opt.trim_fraction * pairs.size()));
@@ -113,8 +113,8 @@ Result<IcpResult> AlignIcp(const std::vector<Eigen::Vector3f>& source, const Poi
   double sum_sq = 0;
   int inliers = 0;
   for (const auto& p : source) {
-    const auto [j, d2] = target.Nearest(X * p);
-    if (j >= 0 && d2 <= floor_sq) sum_sq += d2, ++inliers;
+    const auto [j, d2] = target.NearestWithin(X * p, floor_sq);
+    if (j >= 0) sum_sq += d2, ++inliers;
   }
   result.inlier_fraction = static_cast<double>(inliers) / source.size();
   result.rmse_m = inliers ? std::sqrt(sum_sq / inliers) : 0.0;

@@ -1,5 +1,6 @@
 #include "core/recognition/point_index.h"
 
+#include <cmath>
 #include <limits>
 #include <nanoflann.hpp>
 
@@ -35,6 +36,21 @@ std::pair<int, float> PointIndex::Nearest(const Eigen::Vector3f& q) const {
   nanoflann::KNNResultSet<float, std::uint32_t> result(1);
   result.init(&index, &dist_sq);
   impl_->tree->findNeighbors(result, q.data(), nanoflann::SearchParams());
+  return {static_cast<int>(index), dist_sq};
+}
+
+std::pair<int, float> PointIndex::NearestWithin(const Eigen::Vector3f& q, float max_dist_sq) const {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  if (impl_->points.empty() || !(max_dist_sq >= 0)) return {-1, kInf};
+  std::uint32_t index = 0;
+  float dist_sq = 0;
+  nanoflann::KNNResultSet<float, std::uint32_t> result(1);
+  result.init(&index, &dist_sq);
+  // The result set's worst distance is the search's pruning bound; nanoflann
+  // keeps points strictly closer than it, so start just above the bound.
+  dist_sq = std::nextafter(max_dist_sq, kInf);
+  impl_->tree->findNeighbors(result, q.data(), nanoflann::SearchParams());
+  if (result.size() == 0) return {-1, kInf};
   return {static_cast<int>(index), dist_sq};
 }
 

@@ -1,5 +1,8 @@
-// The radius grid against brute force: the same neighbours, exactly.
+// The radius grid and the bounded nearest-neighbour search against brute
+// force: the same neighbours, exactly.
 #include "core/recognition/radius_grid.h"
+
+#include "core/recognition/point_index.h"
 
 #include <gtest/gtest.h>
 
@@ -88,6 +91,37 @@ TEST(RadiusGrid, MaxResultsCapsTheCount) {
   std::vector<int> idx;
   EXPECT_EQ(grid.Within({0.1f, 0.1f, 0.1f}, 0.001f, &idx, nullptr, 7), 7);
   EXPECT_EQ(grid.Within({0.1f, 0.1f, 0.1f}, 0.001f, &idx, nullptr), 50);
+}
+
+TEST(PointIndex, NearestWithinIsTheNearestPointInsideTheBound) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 0.2f), q(-0.1f, 0.3f), bound(0.0f, 0.05f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 3000; ++i) pts.emplace_back(u(rng), u(rng), u(rng));
+  const PointIndex index(pts);
+  int found = 0, empty = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Eigen::Vector3f x(q(rng), q(rng), q(rng));
+    const float r = bound(rng), r2 = r * r;
+    const auto [j, d2] = index.NearestWithin(x, r2);
+    const auto [jn, dn2] = index.Nearest(x);
+    if (dn2 <= r2) {
+      ++found;
+      EXPECT_EQ(j, jn);
+      EXPECT_FLOAT_EQ(d2, dn2);
+    } else {
+      ++empty;
+      EXPECT_EQ(j, -1);
+      EXPECT_TRUE(std::isinf(d2));
+    }
+  }
+  EXPECT_GT(found, 200);
+  EXPECT_GT(empty, 200);
+  // A point exactly on the bound is inside it.
+  const PointIndex one({{0.01f, 0.0f, 0.0f}});
+  EXPECT_EQ(one.NearestWithin({0, 0, 0}, 0.01f * 0.01f).first, 0);
+  EXPECT_EQ(one.NearestWithin({0, 0, 0}, 0.0f).first, -1);
+  EXPECT_EQ(PointIndex({}).NearestWithin({0, 0, 0}, 1.0f).first, -1);
 }
 
 }  // namespace
