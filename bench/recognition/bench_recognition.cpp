@@ -71,6 +71,7 @@ std::vector<Eigen::Vector3f> RenderView(const RenderScene& scene, const PinholeC
 
 struct ClassificationRun {
   int queries = 0, correct = 0;
+  double range_noise_sum_m = 0;  // of the recognizer's estimates
   std::vector<std::vector<int>> confusion;  // [true][predicted]
   double seconds = 0;
   double accuracy() const { return queries ? static_cast<double>(correct) / queries : 0.0; }
@@ -117,6 +118,7 @@ ClassificationRun Classify(const Recognizer& rec, const ObjectDatabase& objects,
     const int predicted = (r.ok() && !r->ranking.empty()) ? r->ranking.front().model_index : -1;
     std::lock_guard lock(mutex);
     ++run.queries;
+    if (r.ok()) run.range_noise_sum_m += r->range_noise_m;
     if (predicted == job.model) ++run.correct;
     if (predicted >= 0) ++run.confusion[job.model][predicted];
   });
@@ -147,6 +149,7 @@ struct SceneStats {
   // no object near at all (table edges, fragments).
   int fp_barely_visible = 0, fp_duplicate = 0, fp_wrong_model = 0, fp_no_object = 0;
   std::vector<double> scene_ms;
+  std::vector<double> cluster_noise_mm;  // estimated range noise per cluster (range_denoise.h)
   StageTimes stage_sum;
 };
 
@@ -239,6 +242,7 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
       st.stage_sum.grouping_ms += result->times.grouping_ms;
       st.stage_sum.icp_ms += result->times.icp_ms;
       st.stage_sum.verification_ms += result->times.verification_ms;
+      for (const ClusterRanking& cl : result->clusters) st.cluster_noise_mm.push_back(1000 * cl.range_noise_m);
       std::vector<char> used(gt.size(), 0);
       for (const Detection& d : result->detections) {  // best score first
         const ModelRecord& m = db->models()[d.model_index];
@@ -287,6 +291,8 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
                 "%d wrong model, %d no object\n",
                 configs[c].name, precision, recall, med_r, med_t, add, bench::Median(st.scene_ms), st.fp_barely_visible,
                 st.fp_duplicate, st.fp_wrong_model, st.fp_no_object);
+    const double noise_mm = bench::Median(st.cluster_noise_mm);
+    std::printf("%-15s median estimated range noise of the clusters: %.2f mm\n", "", noise_mm);
     const double n = std::max<size_t>(1, st.scene_ms.size());
     out[configs[c].name] = {{"precision", precision},
                             {"recall", recall},
@@ -302,6 +308,7 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
                             {"median_translation_error_cm", med_t},
                             {"add_under_10pct_of_diameter", add},
                             {"median_scene_ms", bench::Median(st.scene_ms)},
+                            {"median_cluster_range_noise_mm", noise_mm},
                             {"mean_stage_ms",
                              {{"segmentation", st.stage_sum.segmentation_ms / n},
                               {"features", st.stage_sum.features_ms / n},
@@ -384,6 +391,14 @@ int main(int argc, char** argv) {
   g_recognizer_options.verification.occlusion_weight = std::stod(Arg(argc, argv, "--occlusion-weight", std::to_string(g_recognizer_options.verification.occlusion_weight)));
   g_recognizer_options.verification.max_overlap = std::stod(Arg(argc, argv, "--max-overlap", std::to_string(g_recognizer_options.verification.max_overlap)));
   g_scene_offset = std::stoi(Arg(argc, argv, "--scene-offset", "0"));
+  {
+    auto& d = g_recognizer_options.range_denoise;
+    d.enabled = !bench::HasFlag(argc, argv, "--no-denoise");
+    d.trigger_sigma_m = std::stod(Arg(argc, argv, "--denoise-trigger", std::to_string(d.trigger_sigma_m)));
+    d.target_sigma_m = std::stod(Arg(argc, argv, "--denoise-target", std::to_string(d.target_sigma_m)));
+    d.max_radius_m = std::stod(Arg(argc, argv, "--denoise-max-radius", std::to_string(d.max_radius_m)));
+    d.quadratic_fit = !bench::HasFlag(argc, argv, "--denoise-planar");
+  }
   g_recognizer_options.num_threads = std::stoi(Arg(argc, argv, "--threads", std::to_string(g_recognizer_options.num_threads)));
 
   nlohmann::json out;
@@ -396,13 +411,18 @@ int main(int argc, char** argv) {
                        {"min_support_fraction", g_recognizer_options.verification.min_support_fraction},
                        {"occlusion_weight", g_recognizer_options.verification.occlusion_weight},
                        {"max_overlap", g_recognizer_options.verification.max_overlap},
-                       {"num_threads", g_recognizer_options.num_threads}};
+                       {"num_threads", g_recognizer_options.num_threads},
+                       {"range_denoise",
+                        {{"enabled", g_recognizer_options.range_denoise.enabled},
+                         {"trigger_sigma_m", g_recognizer_options.range_denoise.trigger_sigma_m},
+                         {"target_sigma_m", g_recognizer_options.range_denoise.target_sigma_m},
+                         {"max_radius_m", g_recognizer_options.range_denoise.max_radius_m}}}};
   out["scene_offset"] = g_scene_offset;
   out["machine"] = bench::Machine();
   out["feature_smoothing_radius_m"] = g_db_options.features.smoothing_radius_m;
   const ObjectDatabase objects = bench::DissertationClasses();
   auto db = LoadOrBuild(objects, cache);
-  auto rec = Recognizer::Create(db, objects).value();
+  auto rec = Recognizer::Create(db, objects, g_recognizer_options).value();
   const int stride = quick ? 4 : 1;
 
   if (all || part == "confusion") {
@@ -415,15 +435,20 @@ int main(int argc, char** argv) {
     out["confusion"]["held_out_views"] = ConfusionJson(held, objects);
   }
   if (all || part == "noise") {
-    std::printf("\nclass accuracy against Gaussian noise along the ray\n  sigma [cm]   template views   held-out views\n");
+    std::printf(
+        "\nclass accuracy against Gaussian noise along the ray\n  sigma [cm]   template views   held-out views   "
+        "estimated sigma [cm]\n");
     for (double sigma_cm : {0.05, 0.1, 0.5, 1.0, 5.0}) {
       const auto own = Classify(*rec, objects, false, sigma_cm / 100, 2 * stride);
       const auto held = Classify(*rec, objects, true, sigma_cm / 100, 2 * stride);
-      std::printf("  %10.2f %16.3f %16.3f\n", sigma_cm, own.accuracy(), held.accuracy());
+      const double estimated_cm = 100 * (own.range_noise_sum_m + held.range_noise_sum_m) /
+                                  std::max(1, own.queries + held.queries);
+      std::printf("  %10.2f %16.3f %16.3f %22.3f\n", sigma_cm, own.accuracy(), held.accuracy(), estimated_cm);
       std::fflush(stdout);
       out["noise"].push_back({{"sigma_cm", sigma_cm},
                               {"template_views_accuracy", own.accuracy()},
                               {"held_out_accuracy", held.accuracy()},
+                              {"estimated_sigma_cm", estimated_cm},
                               {"queries", own.queries + held.queries}});
     }
   }

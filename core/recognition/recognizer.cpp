@@ -26,6 +26,7 @@ Pose3 PoseFromTemplate(const TemplateRecord& t, const Eigen::Vector3f& cluster_c
 }  // namespace
 
 Status RecognizerOptions::Validate() const {
+  VANTAGE_RETURN_IF_ERROR(range_denoise.Validate());
   VANTAGE_RETURN_IF_ERROR(segmentation.Validate());
   VANTAGE_RETURN_IF_ERROR(grouping.Validate());
   VANTAGE_RETURN_IF_ERROR(icp.Validate());
@@ -85,7 +86,9 @@ std::vector<VpTemplateMatch> Recognizer::RankTemplatesByMatches(const Eigen::Mat
 Result<ClusterRanking> Recognizer::Classify(const std::vector<Eigen::Vector3f>& points, int top_k) const {
   if (top_k < 1) return InvalidArgument("classify: top_k must be >= 1");
   ClusterRanking out;
-  const std::vector<Eigen::Vector3f> sampled = VoxelDownsample(points, db_->options().cloud_voxel_m);
+  VANTAGE_ASSIGN_OR_RETURN(RangeDenoiseResult denoised, DenoiseRanges(points, options_.range_denoise));
+  out.range_noise_m = denoised.estimate.sigma_m;
+  const std::vector<Eigen::Vector3f> sampled = VoxelDownsample(denoised.points_C, db_->options().cloud_voxel_m);
   out.num_points = static_cast<int>(sampled.size());
   for (const auto& p : sampled) out.centroid_C += p;
   if (!sampled.empty()) out.centroid_C /= static_cast<float>(sampled.size());
@@ -159,7 +162,11 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     w.ranking.centroid_C = cluster.centroid;
     w.ranking.num_points = static_cast<int>(cluster.points.size());
     auto tc = std::chrono::steady_clock::now();
-    Result<Features> f = ComputeFeatures(cluster.points, feature_options);
+    Result<RangeDenoiseResult> denoised = DenoiseRanges(cluster.points, options_.range_denoise);
+    if (!denoised.ok()) return fail(denoised.status());
+    w.ranking.range_noise_m = denoised->estimate.sigma_m;
+    const std::vector<Eigen::Vector3f>& points_C = denoised->points_C;
+    Result<Features> f = ComputeFeatures(points_C, feature_options);
     if (!f.ok()) return fail(f.status());
     w.ranking.num_features = f->size();
     w.features_ms = Ms(tc);
@@ -172,8 +179,8 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
       w.ranking.ranking = RankTemplatesByMatches(f->descriptors);
     }
     w.vp_tree_ms = Ms(tc);
-    const size_t stride = std::max<size_t>(1, cluster.points.size() / options_.icp_max_points);
-    for (size_t i = 0; i < cluster.points.size(); i += stride) w.icp_source.push_back(cluster.points[i]);
+    const size_t stride = std::max<size_t>(1, points_C.size() / options_.icp_max_points);
+    for (size_t i = 0; i < points_C.size(); i += stride) w.icp_source.push_back(points_C[i]);
 
     for (const VpTemplateMatch& match : w.ranking.ranking) {
       const TemplateRecord& tmpl = templates[match.template_index];

@@ -16,6 +16,7 @@
 #include "core/common/status.h"
 #include "core/mesh/object_database.h"
 #include "core/recognition/grouping.h"
+#include "core/recognition/range_denoise.h"
 #include "core/recognition/icp.h"
 #include "core/recognition/recognition_database.h"
 #include "core/recognition/segmentation.h"
@@ -25,6 +26,9 @@
 namespace vantage {
 
 struct RecognizerOptions {
+  // Range noise is measured on every query and smoothed along the rays when
+  // it is high (range_denoise.h); noise-free and mildly noisy clouds pass as they are.
+  RangeDenoiseOptions range_denoise;
   SegmentationOptions segmentation;
   int top_templates = 5;                 // templates per cluster turned into hypotheses
   int icp_max_points = 500;              // cluster points used by ICP (an even subset)
@@ -54,6 +58,7 @@ struct ClusterRanking {
   Eigen::Vector3f centroid_C = Eigen::Vector3f::Zero();
   int num_points = 0;
   int num_features = 0;
+  double range_noise_m = 0;              // estimated σ of the range noise of these points, metres (range_denoise.h)
   std::vector<VpTemplateMatch> ranking;  // best first
 };
 
