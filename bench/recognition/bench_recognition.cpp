@@ -386,7 +386,7 @@ int main(int argc, char** argv) {
   g_recognizer_options.top_templates = std::stoi(Arg(argc, argv, "--top-templates", std::to_string(g_recognizer_options.top_templates)));
   g_recognizer_options.icp.shrink_per_iteration = std::stod(Arg(argc, argv, "--icp-shrink", std::to_string(g_recognizer_options.icp.shrink_per_iteration)));
   g_recognizer_options.icp.max_iterations = std::stoi(Arg(argc, argv, "--icp-iterations", std::to_string(g_recognizer_options.icp.max_iterations)));
-  g_recognizer_options.query_max_keypoints = std::stoi(Arg(argc, argv, "--query-keypoints", "0"));
+  g_recognizer_options.query_max_keypoints = std::stoi(Arg(argc, argv, "--query-keypoints", std::to_string(g_recognizer_options.query_max_keypoints)));
   g_recognizer_options.verification.min_support_fraction = std::stod(Arg(argc, argv, "--min-support", std::to_string(g_recognizer_options.verification.min_support_fraction)));
   g_recognizer_options.verification.occlusion_weight = std::stod(Arg(argc, argv, "--occlusion-weight", std::to_string(g_recognizer_options.verification.occlusion_weight)));
   g_recognizer_options.verification.max_overlap = std::stod(Arg(argc, argv, "--max-overlap", std::to_string(g_recognizer_options.verification.max_overlap)));

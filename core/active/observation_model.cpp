@@ -64,6 +64,7 @@ Status ObservationModelOptions::Validate() const {
   if (num_threads < 1) return InvalidArgument("observation_model.num_threads must be >= 1");
   VANTAGE_RETURN_IF_ERROR(camera.Validate());
   VANTAGE_RETURN_IF_ERROR(noise.Validate());
+  VANTAGE_RETURN_IF_ERROR(range_denoise.Validate());
   return occlusion.Validate();
 }
 
@@ -91,6 +92,12 @@ std::string NominalObservationModel::Key(const RecognitionDatabase& db, const Ob
                    o.noise.disparity_step_px, o.noise.max_incidence_rad, o.occlusion.cut_fraction})
     k.Add(v);
   k.Add(o.min_features);
+  const RangeDenoiseOptions& d = o.range_denoise;
+  k.Add(static_cast<int>(d.enabled));
+  for (double v : {d.trigger_sigma_m, d.target_sigma_m, d.max_radius_m, d.estimate_radius_m, d.inlier_sigmas}) k.Add(v);
+  k.Add(d.estimate_samples);
+  k.Add(static_cast<int>(d.quadratic_fit));
+  k.Add(d.seed);
   k.Add(o.seed);
   return k.Hex();
 }
@@ -172,7 +179,9 @@ Result<NominalObservationModel> NominalObservationModel::Build(const Recognition
           const float z = noisy.depth.at(x, y);
           if (z > 0) points.push_back((options.camera.RayDirection(x, y) * z).cast<float>());
         }
-      points = VoxelDownsample(points, db.options().cloud_voxel_m);
+      auto denoised = DenoiseRanges(points, options.range_denoise);
+      if (!denoised.ok()) return fail(denoised.status());
+      points = VoxelDownsample(denoised->points_C, db.options().cloud_voxel_m);
       auto f = ComputeFeatures(points, features);
       if (!f.ok()) return fail(f.status());
       const ImageExtent extent = ComputeImageExtent(points);

@@ -41,6 +41,7 @@
 #include "core/geometry/camera.h"
 #include "core/geometry/view_sphere.h"
 #include "core/mesh/object_database.h"
+#include "core/recognition/range_denoise.h"
 #include "core/recognition/recognition_database.h"
 #include "core/render/noise.h"
 
@@ -54,6 +55,9 @@ struct ObservationModelOptions {
   NoiseOptions noise = DefaultSensorNoise();
   OcclusionOptions occlusion;
   int min_features = 5;           // fewer query features than this: "no detection"
+  // The detector smooths noisy ranges before describing a cloud, as
+  // Recognizer::Classify does (the same defaults).
+  RangeDenoiseOptions range_denoise;
   int num_threads = 2;            // (viewpoint, model) jobs run in parallel
   std::uint64_t seed = 0;
   Status Validate() const;

@@ -60,42 +60,53 @@ Rays MakeRays(const std::vector<Eigen::Vector3f>& points) {
   return rays;
 }
 
-// Least-squares surface of the range over the lateral offsets (dx, dy) from
-// `centre`: the plane a + b·dx + c·dy, or (quadratic) the paraboloid with
-// dx², dx·dy, dy² added, which also absorbs the curvature of thin parts.
-// coef[0] is the fitted range at the centre. False when too few points or
-// degenerate.
+// A neighbour as the fits see it: its lateral offset from the centre point,
+// in units of the neighbourhood's radius (so the fit is well conditioned in
+// float), and its range relative to a reference range near the centre.
+struct Sample {
+  float x, y, r;
+};
+
+// Least-squares surface r ≈ c0 + c1 x + c2 y (+ c3 x² + c4 xy + c5 y² when
+// quadratic; the paraboloid also absorbs the curvature of thin parts), built
+// from the moments Σ xᵃ yᵇ (a + b ≤ 4) and Σ r xᵃ yᵇ: about 20 flops per
+// sample and one 6×6 solve. c0 is the fitted range at the centre. False
+// when too few samples (twice the coefficients) or degenerate.
 struct RangeSurface {
-  bool quadratic = false;
   Eigen::Matrix<double, 6, 1> coef = Eigen::Matrix<double, 6, 1>::Zero();
 
-  static Eigen::Matrix<double, 6, 1> Basis(double dx, double dy) {
-    Eigen::Matrix<double, 6, 1> row;
-    row << 1.0, dx, dy, dx * dx, dx * dy, dy * dy;
-    return row;
+  bool Fit(const std::vector<Sample>& samples, bool quadratic) {
+    return quadratic ? FitFirst<6>(samples) : FitFirst<3>(samples);
   }
-  bool Fit(const Rays& rays, const std::vector<int>& idx, const Eigen::Vector3f& centre) {
-    return quadratic ? FitFirst<6>(rays, idx, centre) : FitFirst<3>(rays, idx, centre);
-  }
-  double Residual(const Rays& rays, int j, const Eigen::Vector3f& centre) const {
-    return rays.range_m[j] - coef.dot(Basis(rays.lateral_m[j].x() - centre.x(), rays.lateral_m[j].y() - centre.y()));
+  double At(float x, float y) const {
+    return coef[0] + coef[1] * x + coef[2] * y + coef[3] * x * x + coef[4] * x * y + coef[5] * y * y;
   }
 
  private:
-  // Least squares on the first K basis functions (fixed sizes: no allocation).
   template <int K>
-  bool FitFirst(const Rays& rays, const std::vector<int>& idx, const Eigen::Vector3f& centre) {
-    if (static_cast<int>(idx.size()) < 2 * K) return false;
-    Eigen::Matrix<double, K, K> A = Eigen::Matrix<double, K, K>::Zero();
-    Eigen::Matrix<double, K, 1> b = Eigen::Matrix<double, K, 1>::Zero();
-    for (int j : idx) {
-      const Eigen::Matrix<double, K, 1> row =
-          Basis(rays.lateral_m[j].x() - centre.x(), rays.lateral_m[j].y() - centre.y()).template head<K>();
-      A.noalias() += row * row.transpose();
-      b += row * rays.range_m[j];
+  bool FitFirst(const std::vector<Sample>& samples) {
+    if (static_cast<int>(samples.size()) < 2 * K) return false;
+    // m[a][b] = Σ xᵃ yᵇ; rm[k] = Σ r · basis_k.
+    float m[5][5] = {}, rm[6] = {};
+    for (const Sample& s : samples) {
+      const float x = s.x, y = s.y, x2 = x * x, y2 = y * y, xy = x * y;
+      m[0][0] += 1, m[1][0] += x, m[0][1] += y, m[2][0] += x2, m[1][1] += xy, m[0][2] += y2;
+      rm[0] += s.r, rm[1] += s.r * x, rm[2] += s.r * y;
+      if (K == 6) {
+        m[3][0] += x2 * x, m[2][1] += x2 * y, m[1][2] += x * y2, m[0][3] += y2 * y;
+        m[4][0] += x2 * x2, m[3][1] += x2 * xy, m[2][2] += x2 * y2, m[1][3] += xy * y2, m[0][4] += y2 * y2;
+        rm[3] += s.r * x2, rm[4] += s.r * xy, rm[5] += s.r * y2;
+      }
+    }
+    static constexpr int kPow[6][2] = {{0, 0}, {1, 0}, {0, 1}, {2, 0}, {1, 1}, {0, 2}};  // basis xᵃ yᵇ
+    Eigen::Matrix<double, K, K> A;
+    Eigen::Matrix<double, K, 1> b;
+    for (int i = 0; i < K; ++i) {
+      b[i] = rm[i];
+      for (int j = 0; j < K; ++j) A(i, j) = m[kPow[i][0] + kPow[j][0]][kPow[i][1] + kPow[j][1]];
     }
     Eigen::LDLT<Eigen::Matrix<double, K, K>> ldlt(A);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-18 * A(0, 0))) return false;
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * A(0, 0))) return false;
     coef.setZero();
     coef.template head<K>() = ldlt.solve(b);
     return coef.allFinite();
@@ -105,6 +116,17 @@ struct RangeSurface {
 double Median(std::vector<double>& v) {
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
+}
+
+// The neighbours of point i within radius (lateral), as samples around it:
+// ranges relative to point i's own range.
+void Neighbourhood(const Rays& rays, const RadiusGrid& grid, int i, float radius, std::vector<Sample>* out) {
+  out->clear();
+  const Eigen::Vector3f& c = rays.lateral_m[i];
+  const float inv = 1.0f / radius, r0 = rays.range_m[i];
+  grid.ForEachWithin(c, radius, [&](int j, float) {
+    out->push_back({(rays.lateral_m[j].x() - c.x()) * inv, (rays.lateral_m[j].y() - c.y()) * inv, rays.range_m[j] - r0});
+  });
 }
 
 RangeNoiseEstimate Estimate(const Rays& rays, const RadiusGrid& grid, const RangeDenoiseOptions& opt) {
@@ -118,15 +140,13 @@ RangeNoiseEstimate Estimate(const Rays& rays, const RadiusGrid& grid, const Rang
   }
   const float radius = static_cast<float>(opt.estimate_radius_m);
   std::vector<double> sigmas, densities, residuals;
-  std::vector<int> nbrs;
+  std::vector<Sample> nbrs;
   for (int i : sample) {
-    nbrs.clear();
-    grid.ForEachWithin(rays.lateral_m[i], radius, [&](int j, float) { nbrs.push_back(j); });
+    Neighbourhood(rays, grid, i, radius, &nbrs);
     RangeSurface surface;
-    surface.quadratic = true;
-    if (!surface.Fit(rays, nbrs, rays.lateral_m[i])) continue;
+    if (!surface.Fit(nbrs, /*quadratic=*/true)) continue;
     residuals.clear();
-    for (int j : nbrs) residuals.push_back(std::abs(surface.Residual(rays, j, rays.lateral_m[i])));
+    for (const Sample& n : nbrs) residuals.push_back(std::abs(n.r - surface.At(n.x, n.y)));
     sigmas.push_back(kMadToSigma * Median(residuals));
     densities.push_back(static_cast<double>(nbrs.size()) / (M_PI * opt.estimate_radius_m * opt.estimate_radius_m));
   }
@@ -170,32 +190,29 @@ Result<RangeDenoiseResult> DenoiseRanges(const std::vector<Eigen::Vector3f>& poi
   const float radius = static_cast<float>(out.radius_m);
   const RadiusGrid grid(rays.lateral_m, radius / 2);
   const double window_m = options.inlier_sigmas * est.sigma_m;
-  std::vector<int> nbrs, inliers;
+  std::vector<Sample> nbrs;
   std::vector<double> ranges;
   for (int i : rays.usable) {
-    const Eigen::Vector3f& centre = rays.lateral_m[i];
-    nbrs.clear();
+    Neighbourhood(rays, grid, i, radius, &nbrs);
     ranges.clear();
-    grid.ForEachWithin(centre, radius, [&](int j, float) {
-      nbrs.push_back(j);
-      ranges.push_back(rays.range_m[j]);
-    });
+    for (const Sample& n : nbrs) ranges.push_back(n.r);
     const double median = Median(ranges);
-    inliers.clear();
+    // Keep the neighbours near the local median range, centred on it.
+    size_t kept = 0;
     double sum = 0;
-    for (int j : nbrs) {
-      if (std::abs(rays.range_m[j] - median) <= window_m) {
-        inliers.push_back(j);
-        sum += rays.range_m[j];
-      }
+    for (const Sample& n : nbrs) {
+      if (std::abs(n.r - median) > window_m) continue;
+      nbrs[kept++] = {n.x, n.y, static_cast<float>(n.r - median)};
+      sum += n.r - median;
     }
+    nbrs.resize(kept);
     RangeSurface surface;
-    surface.quadratic = options.quadratic_fit;
-    double range;
-    if (surface.Fit(rays, inliers, centre))
-      range = surface.coef[0];
+    double offset;  // fitted range at the point, relative to the median
+    if (surface.Fit(nbrs, options.quadratic_fit))
+      offset = surface.coef[0];
     else
-      range = inliers.empty() ? median : sum / static_cast<double>(inliers.size());
+      offset = kept ? sum / static_cast<double>(kept) : 0.0;
+    const double range = rays.range_m[i] + median + offset;
     out.points_C[i] = points_C[i] * static_cast<float>(range / rays.range_m[i]);
   }
   return out;

@@ -62,7 +62,6 @@ Result<std::unique_ptr<Recognizer>> Recognizer::Create(std::shared_ptr<const Rec
 FeatureOptions Recognizer::QueryFeatureOptions() const {
   FeatureOptions f = db_->options().features;  // exactly as the templates were described ...
   f.num_threads = options_.num_threads;        // ... but on more threads
-  if (options_.query_max_keypoints > 0) f.max_keypoints = options_.query_max_keypoints;
   return f;
 }
 
@@ -155,6 +154,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
   std::vector<ClusterWork> work(n_clusters);
   FeatureOptions feature_options = QueryFeatureOptions();
   feature_options.num_threads = 1;  // parallel over clusters instead
+  if (options_.query_max_keypoints > 0) feature_options.max_keypoints = options_.query_max_keypoints;
   ParallelFor(n_clusters, options_.num_threads, [&](int ci) {
     if (stop_before("the features of cluster " + std::to_string(ci) + of_n)) return;
     const Cluster& cluster = seg.clusters[ci];

@@ -30,14 +30,18 @@ struct RecognizerOptions {
   // it is high (range_denoise.h); noise-free and mildly noisy clouds pass as they are.
   RangeDenoiseOptions range_denoise;
   SegmentationOptions segmentation;
-  int top_templates = 5;                 // templates per cluster turned into hypotheses
+  // Templates per cluster turned into hypotheses. 4 rather than 5: on the
+  // validation scenes, 17 % less time with higher precision and equal recall.
+  int top_templates = 4;
   int icp_max_points = 500;              // cluster points used by ICP (an even subset)
   // Threads of one call: Recognize works on clusters, then on pose
   // hypotheses, in parallel; Classify gives them to PCL's feature estimators.
   int num_threads = 2;
-  // Keypoints described per query cluster (0 = as many as the templates
-  // have). SHOT dominates the features' cost, in proportion to this.
-  int query_max_keypoints = 0;
+  // Keypoints described per cluster of Recognize (0 = as many as the
+  // templates have, 400). SHOT dominates the features' cost, in proportion
+  // to this. Classify always describes like the templates: it is the sensor
+  // whose observation model the active planner learned.
+  int query_max_keypoints = 250;
   float max_descriptor_distance_sq = 0.25f;  // SHOT descriptors are unit length
   // false: the classic pipeline without the VP-Tree (PCL's correspondence
   // grouping tutorial): every template's descriptors are matched by brute

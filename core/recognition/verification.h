@@ -28,7 +28,7 @@ struct VerificationOptions {
   double inlier_band_m = 0.006;        // ε
   double occlusion_margin_m = 0.02;    // δ
   double occlusion_weight = 2.0;       // w
-  double min_support_fraction = 0.35;
+  double min_support_fraction = 0.45;  // chosen on the validation scenes (0.35: 1 point less precision)
   double max_overlap = 0.3;
   int downsample = 2;                  // verify at 1/downsample resolution (speed)
   int num_threads = 1;                 // hypotheses rendered in parallel
