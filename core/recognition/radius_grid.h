@@ -33,6 +33,15 @@ class RadiusGrid {
   int Within(const Eigen::Vector3f& q, float radius_m, std::vector<int>* indices, std::vector<float>* sq_distances,
              int max_results = 0) const;
 
+  // Connected components of the graph that links points within radius_m of
+  // each other (Euclidean clustering): (*labels)[i] is the component of input
+  // point i, numbered in the order of their first point; -1 for non-finite
+  // points. Returns the number of components. Exact, like a breadth-first
+  // search from every point, but works on cells: with cells no larger than
+  // radius/√3 all points of a cell are linked, and two cells already in one
+  // component are not compared again.
+  int Components(float radius_m, std::vector<int>* labels) const;
+
   float cell_m() const { return cell_m_; }
   int size() const { return static_cast<int>(points_.size()); }
 
@@ -48,6 +57,7 @@ class RadiusGrid {
   std::vector<std::uint32_t> cell_start_;  // size cells + 1; points of cell c are [cell_start_[c], cell_start_[c+1])
   std::vector<Eigen::Vector3f> points_;    // sorted by cell
   std::vector<int> original_index_;        // input index of points_[i]
+  int input_size_ = 0;                     // points given, finite or not
 };
 
 template <typename Visit>

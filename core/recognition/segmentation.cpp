@@ -97,24 +97,18 @@ Result<Segmentation> SegmentTabletop(const std::vector<Eigen::Vector3f>& points,
 
   // 2. Objects: Euclidean clusters of what stands on it — the connected
   //    components of the graph linking points closer than the tolerance,
-  //    grown breadth-first on a radius grid.
+  //    found cell by cell on a radius grid (RadiusGrid::Components).
   const float tolerance = static_cast<float>(opt.cluster_tolerance_m);
-  const RadiusGrid grid(above, tolerance / 2);
-  std::vector<char> visited(above.size(), 0);
-  std::vector<int> members;
-  for (size_t seed = 0; seed < above.size(); ++seed) {
-    if (visited[seed]) continue;
-    visited[seed] = 1;
-    members.assign(1, static_cast<int>(seed));
-    for (size_t k = 0; k < members.size(); ++k) {
-      grid.ForEachWithin(above[members[k]], tolerance, [&](int j, float) {
-        if (!visited[j]) visited[j] = 1, members.push_back(j);
-      });
-    }
+  const RadiusGrid grid(above, tolerance / std::sqrt(3.0f));  // cells of linked points
+  std::vector<int> label;
+  const int n_components = grid.Components(tolerance, &label);
+  std::vector<std::vector<int>> components(n_components);
+  for (size_t i = 0; i < above.size(); ++i)
+    if (label[i] >= 0) components[label[i]].push_back(static_cast<int>(i));
+  for (const std::vector<int>& members : components) {  // in index order, by their first point
     if (static_cast<int>(members.size()) < opt.min_cluster_points ||
         static_cast<int>(members.size()) > opt.max_cluster_points)
       continue;
-    std::sort(members.begin(), members.end());
     Cluster out;
     out.points.reserve(members.size());
     for (int i : members) {

@@ -93,6 +93,54 @@ TEST(RadiusGrid, MaxResultsCapsTheCount) {
   EXPECT_EQ(grid.Within({0.1f, 0.1f, 0.1f}, 0.001f, &idx, nullptr), 50);
 }
 
+// Components by breadth-first search over brute-force neighbours, numbered
+// by their first point: the definition Components must match.
+std::vector<int> ComponentsByBfs(const std::vector<Eigen::Vector3f>& pts, float r) {
+  std::vector<int> label(pts.size(), -1);
+  int next = 0;
+  for (size_t seed = 0; seed < pts.size(); ++seed) {
+    if (label[seed] >= 0 || !pts[seed].allFinite()) continue;
+    std::vector<int> queue{static_cast<int>(seed)};
+    label[seed] = next;
+    for (size_t k = 0; k < queue.size(); ++k)
+      for (int j : BruteForce(pts, pts[queue[k]], r))
+        if (label[j] < 0) label[j] = next, queue.push_back(j);
+    ++next;
+  }
+  return label;
+}
+
+TEST(RadiusGrid, ComponentsAreTheClustersOfABreadthFirstSearch) {
+  std::mt19937 rng(3);
+  // Blobs and strands of points, some touching, plus scattered ones.
+  std::vector<Eigen::Vector3f> pts;
+  std::uniform_real_distribution<float> u(0.0f, 0.5f), jitter(-0.03f, 0.03f);
+  for (int blob = 0; blob < 12; ++blob) {
+    const Eigen::Vector3f c(u(rng), u(rng), u(rng) * 0.2f);
+    for (int i = 0; i < 150; ++i) pts.push_back(c + Eigen::Vector3f(jitter(rng), jitter(rng), jitter(rng)));
+  }
+  for (int i = 0; i < 300; ++i) pts.emplace_back(u(rng), u(rng), u(rng));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  pts[17] = Eigen::Vector3f(nan, 0, 0);
+  for (float r : {0.004f, 0.012f, 0.03f}) {
+    const std::vector<int> want = ComponentsByBfs(pts, r);
+    const int want_count = *std::max_element(want.begin(), want.end()) + 1;
+    // Cells small enough to link their points (the fast path), and larger
+    // ones where points of one cell are compared pairwise.
+    for (float cell : {r / std::sqrt(3.0f), r / 2, 2 * r}) {
+      const RadiusGrid grid(pts, cell);
+      std::vector<int> got;
+      EXPECT_EQ(grid.Components(r, &got), want_count) << "radius " << r << " cell " << cell;
+      EXPECT_EQ(got, want) << "radius " << r << " cell " << cell;
+    }
+  }
+  std::vector<int> labels;
+  EXPECT_EQ(RadiusGrid({}, 0.01f).Components(0.01f, &labels), 0);
+  EXPECT_TRUE(labels.empty());
+  EXPECT_EQ(RadiusGrid({{nan, nan, nan}, {0, 0, 0}}, 0.01f).Components(0.01f, &labels), 1);
+  EXPECT_EQ(labels, (std::vector<int>{-1, 0}));
+}
+
 TEST(PointIndex, NearestWithinIsTheNearestPointInsideTheBound) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> u(0.0f, 0.2f), q(-0.1f, 0.3f), bound(0.0f, 0.05f);
