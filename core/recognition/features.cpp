@@ -161,9 +161,9 @@ Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, con
     pcl::PointCloud<pcl::PointXYZ>::Ptr smoothed(new pcl::PointCloud<pcl::PointXYZ>(*cloud));
     const float radius = static_cast<float>(opt.smoothing_radius_m);
     for (size_t i = 0; i < pts.size(); ++i) {
-      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      Eigen::Vector3f sum;
       int n = 0;
-      grid.ForEachWithin(pts[i], radius, [&](int j, float) { sum += pts[j], ++n; });
+      grid.SumWithin(pts[i], radius, &sum, &n);
       if (n > 1) (*smoothed)[i].getVector3fMap() = sum / static_cast<float>(n);
     }
     cloud = smoothed;

@@ -56,6 +56,14 @@ RadiusGrid::RadiusGrid(const std::vector<Eigen::Vector3f>& points, float cell_m)
   }
 }
 
+void RadiusGrid::SumWithin(const Eigen::Vector3f& q, float radius_m, Eigen::Vector3f* sum, int* count) const {
+  Eigen::Vector3f s = Eigen::Vector3f::Zero();
+  int n = 0;
+  ForEachRunWithin(q, radius_m, [&](std::uint32_t i, float) { s += points_[i], ++n; });
+  *sum = s;
+  *count = n;
+}
+
 int RadiusGrid::Within(const Eigen::Vector3f& q, float radius_m, std::vector<int>* indices,
                        std::vector<float>* sq_distances, int max_results) const {
   indices->clear();

@@ -28,6 +28,11 @@ class RadiusGrid {
   template <typename Visit>
   void ForEachWithin(const Eigen::Vector3f& q, float radius_m, Visit&& visit) const;
 
+  // The sum of the points within radius_m of q and their number, in the
+  // order ForEachWithin visits them (so the same float sum), without going
+  // back to the input array.
+  void SumWithin(const Eigen::Vector3f& q, float radius_m, Eigen::Vector3f* sum, int* count) const;
+
   // The indices and squared distances of the points within radius_m of q,
   // unsorted; at most max_results of them (0 = all). Returns their number.
   int Within(const Eigen::Vector3f& q, float radius_m, std::vector<int>* indices, std::vector<float>* sq_distances,
@@ -46,6 +51,10 @@ class RadiusGrid {
   int size() const { return static_cast<int>(points_.size()); }
 
  private:
+  // ForEachWithin over slots of points_ instead of input indices.
+  template <typename Visit>
+  void ForEachRunWithin(const Eigen::Vector3f& q, float radius_m, Visit&& visit) const;
+
   int CellCoord(float v, int axis) const {
     const int c = static_cast<int>(std::floor((v - origin_[axis]) * inv_cell_));
     return c < 0 ? 0 : (c >= dims_[axis] ? dims_[axis] - 1 : c);
@@ -62,6 +71,11 @@ class RadiusGrid {
 
 template <typename Visit>
 void RadiusGrid::ForEachWithin(const Eigen::Vector3f& q, float radius_m, Visit&& visit) const {
+  ForEachRunWithin(q, radius_m, [&](std::uint32_t i, float d2) { visit(original_index_[i], d2); });
+}
+
+template <typename Visit>
+void RadiusGrid::ForEachRunWithin(const Eigen::Vector3f& q, float radius_m, Visit&& visit) const {
   if (points_.empty() || !q.allFinite() || !(radius_m >= 0)) return;
   const float r2 = radius_m * radius_m;
   int lo[3], hi[3];
@@ -79,7 +93,7 @@ void RadiusGrid::ForEachWithin(const Eigen::Vector3f& q, float radius_m, Visit&&
       const std::uint32_t begin = cell_start_[row + lo[0]], end = cell_start_[row + hi[0] + 1];
       for (std::uint32_t i = begin; i < end; ++i) {
         const float d2 = (points_[i] - q).squaredNorm();
-        if (d2 <= r2) visit(original_index_[i], d2);
+        if (d2 <= r2) visit(i, d2);
       }
     }
   }

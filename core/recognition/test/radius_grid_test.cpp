@@ -32,6 +32,13 @@ void ExpectSameAsBruteForce(const std::vector<Eigen::Vector3f>& pts, float cell_
     grid.Within(q, r, &idx, &d2);
     ASSERT_EQ(idx.size(), d2.size());
     for (size_t k = 0; k < idx.size(); ++k) EXPECT_FLOAT_EQ(d2[k], (pts[idx[k]] - q).squaredNorm());
+    // SumWithin: the same points, summed in the order they were visited.
+    Eigen::Vector3f sum, visited_sum = Eigen::Vector3f::Zero();
+    int count = -1;
+    grid.SumWithin(q, r, &sum, &count);
+    grid.ForEachWithin(q, r, [&](int j, float) { visited_sum += pts[j]; });
+    EXPECT_EQ(count, static_cast<int>(idx.size()));
+    EXPECT_EQ(sum, visited_sum);
     std::sort(idx.begin(), idx.end());
     ASSERT_EQ(idx, BruteForce(pts, q, r)) << "query " << q.transpose() << " radius " << r;
   }
