@@ -34,17 +34,26 @@ def confusion(data, title, path):
     plt.close(fig)
 
 
-def noise(points, path):
+# Fig. 4.5 of the dissertation, read off its data labels (approximate).
+DISSERTATION_FIG_4_5 = {0.05: 0.99, 0.1: 0.99, 0.5: 0.82, 1.0: 0.46, 5.0: 0.06}
+
+
+def noise(points, path, without=None):
     s = [p["sigma_cm"] for p in points]
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
     ax.plot(s, [p["template_views_accuracy"] for p in points], "o-", label="template views")
     ax.plot(s, [p["held_out_accuracy"] for p in points], "s-", label="held-out views")
+    if without:
+        ax.plot([p["sigma_cm"] for p in without], [p["held_out_accuracy"] for p in without], "s--", color="gray",
+                label="held-out, without range denoising")
+    ax.plot(list(DISSERTATION_FIG_4_5), list(DISSERTATION_FIG_4_5.values()), "x:", color="black",
+            label="dissertation Fig. 4.5 (approx.)")
     ax.set_xscale("log")
     ax.set_xlabel("Gaussian noise along the ray, sigma [cm]")
     ax.set_ylabel("class accuracy")
     ax.set_ylim(0, 1.02)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8)
     ax.set_title("VP-Tree class accuracy against depth noise")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -59,7 +68,7 @@ def main():
         confusion(data["confusion"]["held_out_views"], "held-out views", os.path.join(out, "confusion_held_out.png"))
         confusion(data["confusion"]["template_views"], "template views", os.path.join(out, "confusion_templates.png"))
     if "noise" in data:
-        noise(data["noise"], os.path.join(out, "noise_curve.png"))
+        noise(data["noise"], os.path.join(out, "noise_curve.png"), data.get("noise_without_range_denoise"))
 
 
 if __name__ == "__main__":

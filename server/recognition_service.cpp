@@ -252,6 +252,7 @@ grpc::Status RecognitionServiceImpl::Recognize(grpc::ServerContext* context, con
       SetVector(c.centroid_C.cast<double>(), out->mutable_centroid_c_m());
       out->set_num_points(c.num_points);
       out->set_num_features(c.num_features);
+      out->set_range_noise_m(c.range_noise_m);
       for (const VpTemplateMatch& m : c.ranking)
         if ((*keep)[m.model_index]) SetMatch(rdb, m, out->add_ranking());
     }
@@ -304,6 +305,7 @@ grpc::Status RecognitionServiceImpl::Classify(grpc::ServerContext* context, cons
     }
     response->set_num_points(ranking->num_points);
     response->set_num_features(ranking->num_features);
+    response->set_range_noise_m(ranking->range_noise_m);
     SetVector(ranking->centroid_C.cast<double>(), response->mutable_centroid_m());
     response->set_database_id(db->id);
     response->set_total_ms(MsSince(t0));

@@ -277,6 +277,10 @@ TEST_F(RecognitionServer, ClassifyRanksTheWatercanFirst) {
   EXPECT_GT(FromProto(r.ranking(0).x_ot()).translation().norm(), 0.8);
   for (int i = 1; i < r.ranking_size(); ++i) EXPECT_LE(r.ranking(i - 1).score(), r.ranking(i).score());
   EXPECT_GT(r.num_features(), 10);
+  // A noise-free rendering: the measured range noise (curvature only) stays
+  // under the level at which the server smooths.
+  EXPECT_GT(r.range_noise_m(), 0.0);
+  EXPECT_LT(r.range_noise_m(), 0.002);
   EXPECT_EQ(r.database_id(), database_id_);
   // With a filter, only the named models; top_k still holds.
   req.add_model_filter("cups");

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "core/render/noise.h"
 #include "core/sim/scene_generator.h"
 #include "core/sim/scene_renderer.h"
 
@@ -101,6 +102,36 @@ TEST(Recognizer, ClassifiesEveryModelFromANewViewpoint) {
       if (std::isfinite(p.z())) pts.push_back(p);
     auto ranking = (*rec)->Classify(pts, 3);
     ASSERT_TRUE(ranking.ok());
+    ASSERT_FALSE(ranking->ranking.empty());
+    EXPECT_EQ(ranking->ranking.front().model_index, static_cast<int>(m)) << kModels[m];
+    EXPECT_LT(ranking->range_noise_m, RangeDenoiseOptions{}.trigger_sigma_m) << kModels[m];  // noise-free
+  }
+}
+
+TEST(Recognizer, ClassifiesThroughACentimetreOfRangeNoise) {
+  // σ = 1 cm along the ray (Fig. 4.5): the noise is measured and smoothed
+  // along the rays before the object is described.
+  auto rec = Recognizer::Create(SmallDatabase(), SmallObjects());
+  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+  Renderer r;
+  NoiseOptions noise;
+  noise.kind = NoiseKind::kGaussianRay;
+  noise.sigma_m = 0.01;
+  for (size_t m = 0; m < kModels.size(); ++m) {
+    const int mesh = *r.AddMesh(SmallObjects().Find(kModels[m])->mesh);
+    auto scene = r.CreateScene();
+    ASSERT_TRUE(scene->AddInstance(mesh, Pose3::Identity(), 1).ok());
+    scene->Commit();
+    const Vec3 centre = SmallObjects().Find(kModels[m])->mesh.Bounds().center_m();
+    auto out = scene->Render(PinholeCamera(), LookAt(centre + Vec3(0.55, -0.62, 0.55), centre));
+    ASSERT_TRUE(out.ok());
+    ASSERT_TRUE(ApplyDepthNoise(*out, PinholeCamera(), noise, 40 + m).ok());
+    std::vector<Eigen::Vector3f> pts;
+    for (const auto& p : DepthToCloud(out->depth, PinholeCamera()).points_C)
+      if (std::isfinite(p.z())) pts.push_back(p);
+    auto ranking = (*rec)->Classify(pts, 3);
+    ASSERT_TRUE(ranking.ok());
+    EXPECT_NEAR(ranking->range_noise_m, 0.01, 0.0015) << kModels[m];
     ASSERT_FALSE(ranking->ranking.empty());
     EXPECT_EQ(ranking->ranking.front().model_index, static_cast<int>(m)) << kModels[m];
   }
