@@ -3,6 +3,7 @@
 #include <pcl/console/print.h>
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/features/normal_3d_omp.h>
+#include <pcl/features/shot_lrf_omp.h>
 #include <pcl/features/shot_omp.h>
 #include <pcl/filters/uniform_sampling.h>
 #include <pcl/point_types.h>
@@ -198,7 +199,18 @@ Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, con
   if (keypoints->empty()) return out;
 
   if (opt.kind == DescriptorKind::kShot) {
+    // The local reference frames on the grid too: left to itself, SHOT builds
+    // a k-d tree over the surface and searches it again for its frames.
+    pcl::SHOTLocalReferenceFrameEstimationOMP<pcl::PointXYZ, pcl::ReferenceFrame> lrf;
+    lrf.setNumberOfThreads(static_cast<unsigned int>(opt.num_threads));
+    lrf.setInputCloud(keypoints);
+    lrf.setSearchSurface(cloud);
+    lrf.setSearchMethod(tree);
+    lrf.setRadiusSearch(opt.descriptor_radius_m);
+    pcl::PointCloud<pcl::ReferenceFrame>::Ptr frames(new pcl::PointCloud<pcl::ReferenceFrame>);
+    lrf.compute(*frames);
     pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> shot(opt.num_threads);
+    shot.setInputReferenceFrames(frames);
     Describe<pcl::SHOT352, 352>(shot, keypoints, cloud, normals, tree, opt.descriptor_radius_m,
                                 [](const pcl::SHOT352& d) { return d.descriptor; }, out);
   } else {
