@@ -5,7 +5,8 @@
 
 namespace vantage {
 namespace {
-constexpr double kMaxCells = 1 << 22;  // 4M cells: 16 MB of offsets at most
+constexpr double kMaxDenseCells = 1 << 22;  // 16 MB of offsets at most
+constexpr double kMaxCells = 1 << 27;       // beyond this the cells grow
 }  // namespace
 
 RadiusGrid::RadiusGrid(const std::vector<Eigen::Vector3f>& points, float cell_m)
@@ -32,21 +33,39 @@ RadiusGrid::RadiusGrid(const std::vector<Eigen::Vector3f>& points, float cell_m)
   origin_ = lo;
   for (int a = 0; a < 3; ++a) dims_[a] = static_cast<int>(std::floor(extent[a] * inv_cell_)) + 1;
 
-  // Counting sort of the points by cell (x fastest).
-  const std::size_t cells = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
+  const double cells = static_cast<double>(dims_[0]) * dims_[1] * dims_[2];
+  // Dense while the offsets cost no more than a few times the points.
+  sparse_ = cells > std::min(kMaxDenseCells, 16.0 * finite + 4096);
+  points_.resize(finite);
+  original_index_.resize(finite);
+  if (sparse_) {
+    // Sort the points by (cell, input index); keep the occupied cells only.
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> order;
+    order.reserve(finite);
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (points[i].allFinite()) order.emplace_back(CellKey(points[i]), static_cast<std::uint32_t>(i));
+    std::sort(order.begin(), order.end());
+    for (std::size_t slot = 0; slot < order.size(); ++slot) {
+      if (slot == 0 || order[slot].first != order[slot - 1].first) {
+        cell_key_.push_back(order[slot].first);
+        cell_start_.push_back(static_cast<std::uint32_t>(slot));
+      }
+      points_[slot] = points[order[slot].second];
+      original_index_[slot] = static_cast<int>(order[slot].second);
+    }
+    cell_start_.push_back(static_cast<std::uint32_t>(finite));
+    return;
+  }
+  // Dense: a counting sort of the points by cell (x fastest).
   std::vector<std::uint32_t> cell_of(points.size(), 0);
-  cell_start_.assign(cells + 1, 0);
+  cell_start_.assign(static_cast<std::size_t>(cells) + 1, 0);
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const auto& p = points[i];
-    if (!p.allFinite()) continue;
-    const std::size_t c = (static_cast<std::size_t>(CellCoord(p.z(), 2)) * dims_[1] + CellCoord(p.y(), 1)) * dims_[0] +
-                          CellCoord(p.x(), 0);
+    if (!points[i].allFinite()) continue;
+    const std::uint64_t c = CellKey(points[i]);
     cell_of[i] = static_cast<std::uint32_t>(c);
     ++cell_start_[c + 1];
   }
-  for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
-  points_.resize(finite);
-  original_index_.resize(finite);
+  for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c) cell_start_[c + 1] += cell_start_[c];
   std::vector<std::uint32_t> next(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!points[i].allFinite()) continue;
@@ -104,9 +123,6 @@ int RadiusGrid::Components(float radius_m, std::vector<int>* labels) const {
   // Cells this small hold only linked points.
   const bool cells_linked = cell_m_ * std::sqrt(3.0f) <= r;
   const int reach = static_cast<int>(std::ceil(r * inv_cell_));
-  const auto cell_index = [&](const Eigen::Vector3f& p) {
-    return (static_cast<std::size_t>(CellCoord(p.z(), 2)) * dims_[1] + CellCoord(p.y(), 1)) * dims_[0] + CellCoord(p.x(), 0);
-  };
   // Links the points of cell runs [a0, a1) and [b0, b1); returns on the
   // first link when both runs are linked inside.
   const auto link = [&](std::uint32_t a0, std::uint32_t a1, std::uint32_t b0, std::uint32_t b1, bool first_is_enough) {
@@ -118,35 +134,55 @@ int RadiusGrid::Components(float radius_m, std::vector<int>* labels) const {
       }
     }
   };
-  for (std::uint32_t a0 = 0; a0 < static_cast<std::uint32_t>(n);) {
-    const std::size_t c = cell_index(points_[a0]);
-    const std::uint32_t a1 = cell_start_[c + 1];
+  // Calls visit(x, linear index, first slot, end slot) for the occupied
+  // cells x_lo..x_hi of a row. Sparse grids find the row's first cell from
+  // *cursor, which only moves forward: for a fixed offset (dz, dy) the first
+  // key wanted grows with the current cell.
+  const auto for_each_cell_in_row = [&](std::uint64_t row, int x_lo, int x_hi, std::size_t* cursor, auto&& visit) {
+    if (!sparse_) {
+      for (int x = x_lo; x <= x_hi; ++x)
+        if (cell_start_[row + x] != cell_start_[row + x + 1])
+          visit(x, row + x, cell_start_[row + x], cell_start_[row + x + 1]);
+      return;
+    }
+    std::size_t k = *cursor;
+    while (k < cell_key_.size() && cell_key_[k] < row + x_lo) ++k;
+    *cursor = k;
+    for (; k < cell_key_.size() && cell_key_[k] <= row + x_hi; ++k)
+      visit(static_cast<int>(cell_key_[k] - row), cell_key_[k], cell_start_[k], cell_start_[k + 1]);
+  };
+  std::vector<std::size_t> cursors((reach + 1) * (2 * reach + 1), 0);  // per (dz, dy)
+  std::size_t occupied = 0;  // the ordinal of the current cell among the occupied ones (sparse)
+  for (std::uint32_t a0 = 0; a0 < static_cast<std::uint32_t>(n); ++occupied) {
+    const std::uint64_t c = sparse_ ? cell_key_[occupied] : CellKey(points_[a0]);
+    const std::uint32_t a1 = sparse_ ? cell_start_[occupied + 1] : cell_start_[c + 1];
     if (cells_linked) {
       for (std::uint32_t i = a0 + 1; i < a1; ++i) sets.Union(a0, i);
     } else {
       for (std::uint32_t i = a0; i < a1; ++i) link(i, i + 1, i + 1, a1, false);
     }
     const int cx = static_cast<int>(c % dims_[0]), cy = static_cast<int>((c / dims_[0]) % dims_[1]),
-              cz = static_cast<int>(c / (static_cast<std::size_t>(dims_[0]) * dims_[1]));
-    for (int dz = -reach; dz <= reach; ++dz) {
+              cz = static_cast<int>(c / (static_cast<std::uint64_t>(dims_[0]) * dims_[1]));
+    const auto gap = [&](int d) { return std::max(0, std::abs(d) - 1) * cell_m_; };  // closest two points can be
+    // Only cells after this one (each pair of cells once): rows below or
+    // behind it hold none.
+    for (int dz = 0; dz <= reach; ++dz) {
       const int z = cz + dz;
-      if (z < 0 || z >= dims_[2]) continue;
-      for (int dy = -reach; dy <= reach; ++dy) {
+      if (z >= dims_[2]) break;
+      for (int dy = dz == 0 ? 0 : -reach; dy <= reach; ++dy) {
         const int y = cy + dy;
         if (y < 0 || y >= dims_[1]) continue;
-        for (int dx = -reach; dx <= reach; ++dx) {
-          const int x = cx + dx;
-          if (x < 0 || x >= dims_[0]) continue;
-          const std::size_t b = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x;
-          if (b <= c) continue;  // each pair of cells once
-          const std::uint32_t b0 = cell_start_[b], b1 = cell_start_[b + 1];
-          if (b0 == b1) continue;
-          // The closest two points of the cells can be.
-          const auto gap = [&](int d) { return std::max(0, std::abs(d) - 1) * cell_m_; };
-          if (gap(dx) * gap(dx) + gap(dy) * gap(dy) + gap(dz) * gap(dz) > r2) continue;
-          if (cells_linked && sets.Find(a0) == sets.Find(b0)) continue;
-          link(a0, a1, b0, b1, cells_linked);
-        }
+        if (gap(dy) * gap(dy) + gap(dz) * gap(dz) > r2) continue;
+        const std::uint64_t row = (static_cast<std::uint64_t>(z) * dims_[1] + y) * dims_[0];
+        const int x_lo = dz == 0 && dy == 0 ? cx + 1 : std::max(0, cx - reach);
+        for_each_cell_in_row(row, x_lo, std::min(dims_[0] - 1, cx + reach),
+                             &cursors[dz * (2 * reach + 1) + dy + reach],
+                             [&](int x, std::uint64_t b, std::uint32_t b0, std::uint32_t b1) {
+                               const int dx = x - cx;
+                               if (gap(dx) * gap(dx) + gap(dy) * gap(dy) + gap(dz) * gap(dz) > r2) return;
+                               if (cells_linked && sets.Find(a0) == sets.Find(b0)) return;
+                               link(a0, a1, b0, b1, cells_linked);
+                             });
       }
     }
     a0 = a1;

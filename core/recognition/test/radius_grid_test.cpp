@@ -92,6 +92,29 @@ TEST(RadiusGrid, AHugeExtentGrowsTheCellsButStaysExact) {
   ExpectSameAsBruteForce(pts, 0.001f, rng, 100.0f);
 }
 
+TEST(RadiusGrid, ALargeBoxKeepsOnlyItsOccupiedCells) {
+  // Two clumps 2 m apart at 5 mm cells: 400^3 cells in the box, too many for
+  // a dense grid, so the grid is sparse and keeps the requested cell size.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 0.1f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 1500; ++i) pts.emplace_back(u(rng), u(rng), u(rng));
+  for (int i = 0; i < 1500; ++i) pts.emplace_back(1.9f + u(rng), 1.9f + u(rng), 1.9f + u(rng));
+  const RadiusGrid grid(pts, 0.005f);
+  EXPECT_TRUE(grid.sparse());
+  EXPECT_FLOAT_EQ(grid.cell_m(), 0.005f);
+  EXPECT_FALSE(RadiusGrid(std::vector<Eigen::Vector3f>(pts.begin(), pts.begin() + 1500), 0.005f).sparse());
+  ExpectSameAsBruteForce(pts, 0.005f, rng, 2.0f);
+  // Queries inside the clumps, where the neighbours are.
+  std::vector<int> idx;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::Vector3f q = pts[rng() % pts.size()];
+    grid.Within(q, 0.02f, &idx, nullptr);
+    std::sort(idx.begin(), idx.end());
+    ASSERT_EQ(idx, BruteForce(pts, q, 0.02f));
+  }
+}
+
 TEST(RadiusGrid, MaxResultsCapsTheCount) {
   std::vector<Eigen::Vector3f> pts(50, Eigen::Vector3f(0.1f, 0.1f, 0.1f));
   const RadiusGrid grid(pts, 0.01f);
@@ -129,6 +152,7 @@ TEST(RadiusGrid, ComponentsAreTheClustersOfABreadthFirstSearch) {
   for (int i = 0; i < 300; ++i) pts.emplace_back(u(rng), u(rng), u(rng));
   const float nan = std::numeric_limits<float>::quiet_NaN();
   pts[17] = Eigen::Vector3f(nan, 0, 0);
+  bool saw_sparse = false, saw_dense = false;
   for (float r : {0.004f, 0.012f, 0.03f}) {
     const std::vector<int> want = ComponentsByBfs(pts, r);
     const int want_count = *std::max_element(want.begin(), want.end()) + 1;
@@ -136,11 +160,14 @@ TEST(RadiusGrid, ComponentsAreTheClustersOfABreadthFirstSearch) {
     // ones where points of one cell are compared pairwise.
     for (float cell : {r / std::sqrt(3.0f), r / 2, 2 * r}) {
       const RadiusGrid grid(pts, cell);
+      (grid.sparse() ? saw_sparse : saw_dense) = true;
       std::vector<int> got;
       EXPECT_EQ(grid.Components(r, &got), want_count) << "radius " << r << " cell " << cell;
       EXPECT_EQ(got, want) << "radius " << r << " cell " << cell;
     }
   }
+  EXPECT_TRUE(saw_sparse);  // the smallest cells over the 0.5 m box
+  EXPECT_TRUE(saw_dense);
   std::vector<int> labels;
   EXPECT_EQ(RadiusGrid({}, 0.01f).Components(0.01f, &labels), 0);
   EXPECT_TRUE(labels.empty());
