@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <map>
 #include <random>
 
 #include "core/common/random.h"
@@ -29,6 +31,46 @@ std::vector<Eigen::Vector3f> RenderPoints(const Renderer& r, int mesh, const Pos
   for (const auto& p : DepthToCloud(out->depth, cam).points_C)
     if (std::isfinite(p.z())) pts.push_back(p);
   return pts;
+}
+
+TEST(VoxelDownsample, CentroidsOfTheOccupiedVoxelsInLinearIndexOrder) {
+  // The definition (PCL's VoxelGrid): voxel (i, j, k) = floor(p / leaf) minus
+  // the floor of the cloud's minimum; one centroid per occupied voxel, in
+  // ascending i + nx (j + ny k).
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(-0.4f, 0.7f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 20000; ++i) pts.emplace_back(u(rng), 0.3f * u(rng), 1.0f + u(rng));
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::Vector3f near = pts[i] + Eigen::Vector3f(1e-4f, 0, 0);  // voxels shared by several points
+    pts.push_back(near);
+  }
+  pts[5] = Eigen::Vector3f(std::numeric_limits<float>::quiet_NaN(), 0, 0);
+  const float leaf = 0.01f, inv = 1.0f / leaf;
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = -lo;
+  for (const auto& p : pts)
+    if (p.allFinite()) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  std::map<std::int64_t, std::pair<Eigen::Vector3d, int>> voxels;
+  const Eigen::Vector3f min_b = (lo * inv).array().floor();
+  const Eigen::Vector3f n = ((hi * inv).array().floor() - min_b.array()) + 1.0f;
+  for (const auto& p : pts) {
+    if (!p.allFinite()) continue;
+    const Eigen::Vector3f ijk = (p * inv).array().floor() - min_b.array();
+    const std::int64_t index = static_cast<std::int64_t>(ijk.x() + n.x() * (ijk.y() + n.y() * ijk.z()));
+    auto& v = voxels.try_emplace(index, Eigen::Vector3d::Zero(), 0).first->second;
+    v.first += p.cast<double>();
+    ++v.second;
+  }
+  const std::vector<Eigen::Vector3f> got = VoxelDownsample(pts, leaf);
+  ASSERT_EQ(got.size(), voxels.size());
+  size_t k = 0;
+  for (const auto& [index, v] : voxels) {
+    EXPECT_LT((got[k].cast<double>() - v.first / v.second).norm(), 1e-6) << "voxel " << index;
+    ++k;
+  }
+  // Leaf 0: every finite point, in order.
+  EXPECT_EQ(VoxelDownsample(pts, 0).size(), pts.size() - 1);
+  EXPECT_TRUE(VoxelDownsample({}, leaf).empty());
 }
 
 TEST(Features, ShotAndFpfhOnARenderedObject) {
