@@ -229,7 +229,9 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
       if (px >= 1000) gt.push_back(g);
       else if (px > 0) barely.push_back(g);
     }
-    for (size_t c = 0; c < configs.size(); ++c) {
+    // The full pipeline first: a Recognize right after others on the same
+    // image runs on warm caches and measured ~15 % faster than a first call.
+    for (size_t c = configs.size(); c-- > 0;) {
       auto result = recognizers[c]->Recognize(out.depth, cam);
       if (!result.ok()) continue;
       SceneStats& st = stats[c];
