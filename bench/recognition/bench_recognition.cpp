@@ -18,7 +18,8 @@
 //   --part all         everything else (default).
 // Options: --json FILE, --db-cache DIR (trained databases are cached there),
 //          --smoothing M (surface smoothing radius of the features, metres),
-//          --scenes N (default 50), --quick (fewer queries and scenes).
+//          --scenes N (default 50), --quick (fewer queries and scenes),
+//          --tree-seed N (the VP-Tree's k-means seed; one --db-cache per seed).
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -382,6 +383,9 @@ int main(int argc, char** argv) {
   const bool quick = bench::HasFlag(argc, argv, "--quick");
   const int num_scenes = std::stoi(Arg(argc, argv, "--scenes", quick ? "10" : "50"));
   const bool all = part == "all";
+  // The VP-Tree's k-means seed (the database cache does not key on it: use
+  // another --db-cache directory per seed).
+  g_db_options.tree.seed = std::stoull(Arg(argc, argv, "--tree-seed", std::to_string(g_db_options.tree.seed)));
   g_db_options.features.smoothing_radius_m = std::stod(Arg(argc, argv, "--smoothing", std::to_string(FeatureOptions().smoothing_radius_m)));
 
   g_recognizer_options.icp_max_points = std::stoi(Arg(argc, argv, "--icp-points", std::to_string(g_recognizer_options.icp_max_points)));
