@@ -68,10 +68,22 @@ class GridSearch : public pcl::search::Search<pcl::PointXYZ> {
     grid_indices_ = indices;
   }
 
+  // Unsorted unless setSortedResults(true): then nearest first, as PCL's
+  // k-d tree returns them (SHOT's reference frames read the neighbours
+  // around the median distance to settle an axis' sign).
   int radiusSearch(const pcl::PointXYZ& point, double radius, pcl::Indices& k_indices,
                    std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override {
-    return grid_->Within(point.getVector3fMap(), static_cast<float>(radius), &k_indices, &k_sqr_distances,
-                         static_cast<int>(max_nn));
+    const int n = grid_->Within(point.getVector3fMap(), static_cast<float>(radius), &k_indices, &k_sqr_distances,
+                                sorted_results_ ? 0 : static_cast<int>(max_nn));
+    if (!sorted_results_) return n;
+    std::vector<std::pair<float, int>> by_distance(n);
+    for (int i = 0; i < n; ++i) by_distance[i] = {k_sqr_distances[i], k_indices[i]};
+    std::sort(by_distance.begin(), by_distance.end());
+    const int kept = max_nn > 0 ? std::min(n, static_cast<int>(max_nn)) : n;
+    k_indices.resize(kept);
+    k_sqr_distances.resize(kept);
+    for (int i = 0; i < kept; ++i) k_sqr_distances[i] = by_distance[i].first, k_indices[i] = by_distance[i].second;
+    return kept;
   }
 
   // Not used by the estimators here (they search by radius); exact by brute force.
@@ -199,8 +211,8 @@ Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, con
   if (keypoints->empty()) return out;
 
   if (opt.kind == DescriptorKind::kShot) {
-    // The local reference frames on the grid too: left to itself, SHOT builds
-    // a k-d tree over the surface and searches it again for its frames.
+    // The local reference frames on the grid too (sorted, like the k-d tree
+    // SHOT otherwise builds over the surface and searches again for them).
     pcl::SHOTLocalReferenceFrameEstimationOMP<pcl::PointXYZ, pcl::ReferenceFrame> lrf;
     lrf.setNumberOfThreads(static_cast<unsigned int>(opt.num_threads));
     lrf.setInputCloud(keypoints);
@@ -208,7 +220,9 @@ Result<Features> ComputeFeatures(const std::vector<Eigen::Vector3f>& points, con
     lrf.setSearchMethod(tree);
     lrf.setRadiusSearch(opt.descriptor_radius_m);
     pcl::PointCloud<pcl::ReferenceFrame>::Ptr frames(new pcl::PointCloud<pcl::ReferenceFrame>);
+    tree->setSortedResults(true);
     lrf.compute(*frames);
+    tree->setSortedResults(false);
     pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> shot(opt.num_threads);
     shot.setInputReferenceFrames(frames);
     Describe<pcl::SHOT352, 352>(shot, keypoints, cloud, normals, tree, opt.descriptor_radius_m,
