@@ -40,7 +40,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr ToPcl(const std::vector<Eigen::Vector3f>& po
 std::vector<Eigen::Vector3f> VoxelDownsample(const std::vector<Eigen::Vector3f>& points, double leaf_m) {
   // PCL's VoxelGrid, the same voxels in the same order (ascending linear
   // voxel index, x fastest), with a stable radix sort instead of PCL's
-  // general one: a 640×480 cloud in about a quarter of the time.
+  // general one and no copy into a PCL cloud (segmentation of a 640×480
+  // scene went from 47 to 25 ms with this and the sparse clustering grid).
   std::vector<Eigen::Vector3f> out;
   std::vector<std::uint32_t> finite;
   finite.reserve(points.size());
