@@ -47,6 +47,9 @@ RecognizerOptions g_recognizer_options;  // the defaults, or overridden by flags
 // Scenes are numbered from here: 0 is the reported test set (seeds 5000+);
 // choose parameters on another range (e.g. --scene-offset 1000), not on it.
 int g_scene_offset = 0;
+// --detections-csv: every detection of the full pipeline with its
+// verification numbers and how it was counted (for studying false positives).
+std::string g_detections_csv;
 
 std::shared_ptr<const RecognitionDatabase> LoadOrBuild(const ObjectDatabase& objects, const std::string& cache_dir) {
   return bench::LoadOrBuildRecognitionDatabase(objects, g_db_options, cache_dir);
@@ -202,6 +205,11 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
     recognizers.push_back(Recognizer::Create(db, objects, o).value());
   }
   std::vector<SceneStats> stats(configs.size());
+  std::ofstream csv;
+  if (!g_detections_csv.empty()) {
+    csv.open(g_detections_csv);
+    csv << "config,scene,model,outcome,score,support_fraction,continuation,vp_tree_score,icp_rmse_m,centroid_dist_m,origin_dist_m,rot_deg,penetration_m\n";
+  }
   const PinholeCamera cam;
   NoiseOptions noise;
   noise.kind = NoiseKind::kStructuredLight;
@@ -247,6 +255,24 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
       st.stage_sum.verification_ms += result->times.verification_ms;
       for (const ClusterRanking& cl : result->clusters) st.cluster_noise_mm.push_back(1000 * cl.range_noise_m);
       std::vector<char> used(gt.size(), 0);
+      const auto log_detection = [&](const Detection& d, const char* outcome) {
+        if (!csv.is_open()) return;
+        // The nearest visible object of the same model, by the distance of the samples' centroids.
+        const ModelRecord& m = db->models()[d.model_index];
+        Eigen::Vector3f c_O = Eigen::Vector3f::Zero();
+        for (const auto& p : m.samples_O.points_m) c_O += p;
+        c_O /= std::max<size_t>(1, m.samples_O.points_m.size());
+        double best_c = 1e9, best_o = 1e9, best_rot = -1;
+        for (const Gt& g : gt) {
+          if (g.model != d.model_index) continue;
+          const double dc = ((g.X_CO.cast<float>() * c_O) - (d.X_CO.cast<float>() * c_O)).norm();
+          if (dc < best_c) best_c = dc, best_o = (g.X_CO.translation() - d.X_CO.translation()).norm(),
+                           best_rot = RotationErrorDeg(m, d.X_CO, g.X_CO);
+        }
+        csv << configs[c].name << ',' << s << ',' << d.model << ',' << outcome << ',' << d.score << ','
+            << d.support_fraction << ',' << d.continuation << ',' << d.vp_tree_score << ',' << d.icp_rmse_m << ','
+            << best_c << ',' << best_o << ',' << best_rot << ',' << d.table_penetration_m << '\n';
+      };
       for (const Detection& d : result->detections) {  // best score first
         const ModelRecord& m = db->models()[d.model_index];
         const double gate = std::max(0.05, 0.25 * m.diameter_m);
@@ -265,12 +291,15 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
             }
             return false;
           };
-          if (near(barely, true)) ++st.fp_barely_visible;
-          else if (near(gt, true)) ++st.fp_duplicate;
-          else if (near(gt, false) || near(barely, false)) ++st.fp_wrong_model;
+          const char* outcome = "fp_no_object";
+          if (near(barely, true)) ++st.fp_barely_visible, outcome = "fp_barely_visible";
+          else if (near(gt, true)) ++st.fp_duplicate, outcome = "fp_duplicate";
+          else if (near(gt, false) || near(barely, false)) ++st.fp_wrong_model, outcome = "fp_wrong_model";
           else ++st.fp_no_object;
+          log_detection(d, outcome);
           continue;
         }
+        log_detection(d, "tp");
         used[best] = 1;
         ++st.true_positives;
         st.trans_err_cm.push_back(100 * best_dist);
@@ -396,6 +425,10 @@ int main(int argc, char** argv) {
   g_recognizer_options.verification.min_support_fraction = std::stod(Arg(argc, argv, "--min-support", std::to_string(g_recognizer_options.verification.min_support_fraction)));
   g_recognizer_options.verification.occlusion_weight = std::stod(Arg(argc, argv, "--occlusion-weight", std::to_string(g_recognizer_options.verification.occlusion_weight)));
   g_recognizer_options.verification.max_overlap = std::stod(Arg(argc, argv, "--max-overlap", std::to_string(g_recognizer_options.verification.max_overlap)));
+  g_recognizer_options.verification.max_continuation = std::stod(Arg(argc, argv, "--max-continuation", std::to_string(g_recognizer_options.verification.max_continuation)));
+  g_recognizer_options.verification.continuity_step_m = std::stod(Arg(argc, argv, "--continuity-step", std::to_string(g_recognizer_options.verification.continuity_step_m)));
+  g_recognizer_options.verification.max_table_penetration_m = std::stod(Arg(argc, argv, "--max-penetration", std::to_string(g_recognizer_options.verification.max_table_penetration_m)));
+  g_detections_csv = Arg(argc, argv, "--detections-csv", "");
   g_scene_offset = std::stoi(Arg(argc, argv, "--scene-offset", "0"));
   {
     auto& d = g_recognizer_options.range_denoise;
@@ -417,6 +450,9 @@ int main(int argc, char** argv) {
                        {"min_support_fraction", g_recognizer_options.verification.min_support_fraction},
                        {"occlusion_weight", g_recognizer_options.verification.occlusion_weight},
                        {"max_overlap", g_recognizer_options.verification.max_overlap},
+                       {"max_continuation", g_recognizer_options.verification.max_continuation},
+                       {"continuity_step_m", g_recognizer_options.verification.continuity_step_m},
+                       {"max_table_penetration_m", g_recognizer_options.verification.max_table_penetration_m},
                        {"num_threads", g_recognizer_options.num_threads},
                        {"range_denoise",
                         {{"enabled", g_recognizer_options.range_denoise.enabled},

@@ -55,6 +55,10 @@ Result<std::unique_ptr<Recognizer>> Recognizer::Create(std::shared_ptr<const Rec
     const auto box = model->mesh.Bounds();
     r->bounds_.push_back({box.center_m(), 0.5 * box.size_m().norm()});
     r->model_indices_.emplace_back(m.samples_O.points_m);
+    // An even subset of the samples is enough to find the lowest point within a few mm.
+    const size_t stride = std::max<size_t>(1, m.samples_O.points_m.size() / 1000);
+    auto& subset = r->penetration_samples_.emplace_back();
+    for (size_t i = 0; i < m.samples_O.points_m.size(); i += stride) subset.push_back(m.samples_O.points_m[i]);
   }
   return r;
 }
@@ -255,16 +259,23 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     std::vector<HypothesisToVerify> hyps;
     for (size_t i = 0; i < candidates.size(); ++i) {
       const BoundingSphere& b = bounds_[candidates[i].model_index];
-      hyps.push_back({mesh_ids_[candidates[i].model_index], candidates[i].X_CO, b.centre_O, b.radius_m});
+      hyps.push_back({mesh_ids_[candidates[i].model_index], candidates[i].X_CO, b.centre_O, b.radius_m,
+                      &penetration_samples_[candidates[i].model_index]});
     }
     VerificationOptions verification = options_.verification;
     verification.num_threads = options_.num_threads;
-    VANTAGE_ASSIGN_OR_RETURN(auto verdicts, VerifyHypotheses(depth, camera, *renderer_, hyps, verification));
+    VerificationContext context;
+    context.has_table_plane = seg.plane_found;
+    context.table_plane_C = seg.plane;
+    VANTAGE_ASSIGN_OR_RETURN(auto verdicts,
+                             VerifyHypotheses(depth, camera, *renderer_, hyps, verification, context));
     for (size_t i = 0; i < candidates.size(); ++i) {
       if (!verdicts[i].kept) continue;
       Detection d = candidates[i];
       d.score = verdicts[i].score;
       d.support_fraction = verdicts[i].support_fraction();
+      d.continuation = verdicts[i].continuation(verification.min_edges);
+      d.table_penetration_m = verdicts[i].penetration_m;
       result.detections.push_back(d);
     }
     result.times.verification_ms = Ms(t);

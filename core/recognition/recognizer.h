@@ -72,6 +72,8 @@ struct Detection {
   Pose3 X_CO;                 // object in the camera frame
   double score = 0;           // verification score (support − w·occlusion), or −VP-Tree score without verification
   double support_fraction = 0;
+  double continuation = 0;    // share of its silhouette edges where the observed surface goes on (verification.h)
+  double table_penetration_m = 0;  // how deep it reaches below the table plane (verification.h)
   double vp_tree_score = 0;   // of the template it came from (lower is better)
   int cluster = 0;
   int template_index = 0;
@@ -128,6 +130,7 @@ class Recognizer {
   };
   std::vector<BoundingSphere> bounds_;     // per database model: contains its mesh
   std::vector<PointIndex> model_indices_;  // surface samples per model, for ICP
+  std::vector<std::vector<Eigen::Vector3f>> penetration_samples_;  // per model: ~1000 samples, for verification
 };
 
 }  // namespace vantage

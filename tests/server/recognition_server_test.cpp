@@ -504,11 +504,18 @@ TEST_F(RecognitionServer, ATooShortDeadlineStopsTheWorkWithDeadlineExceeded) {
   const std::string sample = "vantage_recognition_requests_total{code=\"DEADLINE_EXCEEDED\",rpc=\"Recognize\"}";
   const double before = std::max(0.0, server_->Metric(sample));
   v1::RecognizeResponse r;
-  // Segmentation alone takes longer than 100 ms on a VGA image.
-  const auto t0 = std::chrono::steady_clock::now();
-  const grpc::Status st = client_->RecognizeDepthMm(DepthMm(w.view.depth), Intrinsics(w.camera), nullptr, &r,
-                                                    milliseconds(100));
-  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << client::ToString(st);
+  // A quarter of the time the whole call takes: the request has arrived by
+  // then (a VGA image over loopback takes a few ms), and the work is not done.
+  auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(client_->RecognizeDepthMm(DepthMm(w.view.depth), Intrinsics(w.camera), nullptr, &r, seconds(60)).ok());
+  const auto whole = std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() - t0);
+  const milliseconds deadline = std::clamp(whole / 4, milliseconds(5), milliseconds(100));
+  t0 = std::chrono::steady_clock::now();
+  const grpc::Status st =
+      client_->RecognizeDepthMm(DepthMm(w.view.depth), Intrinsics(w.camera), nullptr, &r, deadline);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
+      << client::ToString(st) << " (deadline " << deadline.count() << " ms; the whole call took " << whole.count()
+      << " ms)";
   EXPECT_LT(std::chrono::steady_clock::now() - t0, seconds(2));
   // The server noticed and stopped between stages, with DEADLINE_EXCEEDED of its own.
   double after = before;

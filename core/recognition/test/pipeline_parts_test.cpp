@@ -319,3 +319,75 @@ TEST(Verification, TheBoundingWindowGivesTheSameCountsAsTheWholeImage) {
 }
 }  // namespace
 }  // namespace vantage
+
+namespace vantage {
+namespace {
+// A thin plate whose front face lies exactly on the wall explains every pixel
+// it covers, but the wall goes on past all its edges: the continuation test
+// rejects it. The can's edges step back to the wall: it passes.
+TEST(Verification, RejectsAHypothesisWhoseExplainedSurfaceGoesOnPastItsEdges) {
+  CanBeforeWall s;
+  ASSERT_GT(s.observed.depth_m.size(), 0u);
+  const int plate = *s.renderer.AddMesh(mesh::Box({0.2, 0.2, 0.02}));
+  // The wall (2 cm thick, centred at 1.6 m) faces the camera at z = 1.59 m; so does the plate's front face.
+  const Pose3 X_CP = MakePose(Mat3::Identity(), Vec3(-0.6, -0.2, 1.6));
+  VerificationOptions off;
+  off.max_continuation = 1.0;
+  auto without = VerifyHypotheses(s.observed, s.camera, s.renderer, {{s.can, s.X_CO}, {plate, X_CP}}, off);
+  ASSERT_TRUE(without.ok()) << without.status().ToString();
+  EXPECT_GT((*without)[1].support_fraction(), 0.95);
+  EXPECT_TRUE((*without)[1].accepted);  // support and occlusion alone cannot tell
+  auto with = VerifyHypotheses(s.observed, s.camera, s.renderer, {{s.can, s.X_CO}, {plate, X_CP}});
+  ASSERT_TRUE(with.ok());
+  const VerificationOptions defaults;
+  EXPECT_GT((*with)[1].continuation(defaults.min_edges), 0.9);
+  EXPECT_FALSE((*with)[1].accepted);
+  EXPECT_LT((*with)[0].continuation(defaults.min_edges), 0.05);
+  EXPECT_TRUE((*with)[0].kept);
+  // Counting is unchanged by the test.
+  EXPECT_EQ((*with)[1].support_px, (*without)[1].support_px);
+  EXPECT_EQ((*with)[1].edges, (*without)[1].edges);
+}
+
+// With the wall declared the "table" (plane z = 1.6 m in the camera frame,
+// the camera on its positive side), a can pushed 5 cm past the true pose
+// reaches through it by the depth its deepest vertex is behind the plane;
+// the truth does not reach it, and a can centred behind the plane is not tested.
+TEST(Verification, RejectsAHypothesisThatReachesThroughTheTable) {
+  CanBeforeWall s;
+  ASSERT_GT(s.observed.depth_m.size(), 0u);
+  const ObjectModel& model = *ObjectDatabase::Builtin().Find("watercan");
+  const std::vector<Eigen::Vector3f> samples = SampleSurface(model.mesh, 4000, 3).points_m;
+  VerificationContext table;
+  table.has_table_plane = true;
+  table.table_plane_C = Eigen::Vector4f(0, 0, -1, 1.6f);
+  const Pose3 through = MakePose(s.X_CO.linear(), s.X_CO.translation() + Vec3(0, 0, 0.57));
+  const Pose3 behind = MakePose(s.X_CO.linear(), Vec3(0, 0.05, 2.2));
+  const auto deepest = [&](const Pose3& X_CO) {
+    float z = -1e9f;
+    for (const auto& v : model.mesh.vertices_m) z = std::max(z, static_cast<float>((X_CO * v.cast<double>()).z()));
+    return z - 1.6f;
+  };
+  Eigen::Vector3f centroid_O = Eigen::Vector3f::Zero();
+  for (const auto& p : samples) centroid_O += p / static_cast<float>(samples.size());
+  ASSERT_LT((through.cast<float>() * centroid_O).z(), 1.6f);  // centred in front of the plane: tested
+  ASSERT_GT(deepest(through), 0.03f);
+  ASSERT_LT(deepest(s.X_CO), 0.0f);
+  auto v = VerifyHypotheses(s.observed, s.camera, s.renderer,
+                            {{s.can, s.X_CO, Vec3::Zero(), 0, &samples},
+                             {s.can, through, Vec3::Zero(), 0, &samples},
+                             {s.can, behind, Vec3::Zero(), 0, &samples}},
+                            VerificationOptions(), table);
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  EXPECT_EQ((*v)[0].penetration_m, 0.0);
+  EXPECT_TRUE((*v)[0].accepted);
+  EXPECT_NEAR((*v)[1].penetration_m, deepest(through), 0.01);  // samples lie on the surface, vertices at its corners
+  EXPECT_LE((*v)[1].penetration_m, deepest(through) + 1e-4);
+  EXPECT_FALSE((*v)[1].accepted);
+  EXPECT_EQ((*v)[2].penetration_m, 0.0);
+  VerificationOptions bad;
+  bad.max_continuation = 1.5;
+  EXPECT_EQ(VerifyHypotheses(s.observed, s.camera, s.renderer, {}, bad).status().code(), StatusCode::kInvalidArgument);
+}
+}  // namespace
+}  // namespace vantage
