@@ -23,7 +23,8 @@ target_link_libraries(vantage_sim PUBLIC vantage_render PRIVATE ${BULLET_LIBRARI
 # PCL only inside these .cpp files; no AVX flags anywhere (PCL is built for generic x86-64).
 add_library(vantage_recognition recognition/features.cpp recognition/segmentation.cpp recognition/grouping.cpp
             recognition/point_index.cpp recognition/radius_grid.cpp recognition/range_denoise.cpp recognition/icp.cpp recognition/vp_tree.cpp recognition/templates.cpp
-            recognition/recognition_database.cpp recognition/verification.cpp recognition/recognizer.cpp)
+            recognition/recognition_database.cpp recognition/verification.cpp recognition/pose_alternatives.cpp
+            recognition/recognizer.cpp)
 target_include_directories(vantage_recognition SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(vantage_recognition PRIVATE ${PCL_DEFINITIONS})
 target_link_libraries(vantage_recognition PUBLIC vantage_render PRIVATE ${PCL_LIBRARIES})

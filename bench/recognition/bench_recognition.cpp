@@ -208,7 +208,7 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
   std::ofstream csv;
   if (!g_detections_csv.empty()) {
     csv.open(g_detections_csv);
-    csv << "config,scene,model,outcome,score,support_fraction,continuation,vp_tree_score,icp_rmse_m,centroid_dist_m,origin_dist_m,rot_deg,penetration_m\n";
+    csv << "config,scene,model,outcome,score,support_fraction,continuation,vp_tree_score,icp_rmse_m,centroid_dist_m,origin_dist_m,rot_deg,penetration_m,axis_x,axis_y,axis_z\n";
   }
   const PinholeCamera cam;
   NoiseOptions noise;
@@ -263,15 +263,18 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
         for (const auto& p : m.samples_O.points_m) c_O += p;
         c_O /= std::max<size_t>(1, m.samples_O.points_m.size());
         double best_c = 1e9, best_o = 1e9, best_rot = -1;
+        Eigen::Vector3d axis_O = Eigen::Vector3d::Zero();  // of the error rotation, in the true object frame
         for (const Gt& g : gt) {
           if (g.model != d.model_index) continue;
           const double dc = ((g.X_CO.cast<float>() * c_O) - (d.X_CO.cast<float>() * c_O)).norm();
           if (dc < best_c) best_c = dc, best_o = (g.X_CO.translation() - d.X_CO.translation()).norm(),
-                           best_rot = RotationErrorDeg(m, d.X_CO, g.X_CO);
+                           best_rot = RotationErrorDeg(m, d.X_CO, g.X_CO),
+                           axis_O = Eigen::AngleAxisd(g.X_CO.linear().transpose() * d.X_CO.linear()).axis();
         }
         csv << configs[c].name << ',' << s << ',' << d.model << ',' << outcome << ',' << d.score << ','
             << d.support_fraction << ',' << d.continuation << ',' << d.vp_tree_score << ',' << d.icp_rmse_m << ','
-            << best_c << ',' << best_o << ',' << best_rot << ',' << d.table_penetration_m << '\n';
+            << best_c << ',' << best_o << ',' << best_rot << ',' << d.table_penetration_m << ',' << axis_O.x() << ',' << axis_O.y() << ','
+            << axis_O.z() << '\n';
       };
       for (const Detection& d : result->detections) {  // best score first
         const ModelRecord& m = db->models()[d.model_index];
@@ -428,6 +431,13 @@ int main(int argc, char** argv) {
   g_recognizer_options.verification.max_continuation = std::stod(Arg(argc, argv, "--max-continuation", std::to_string(g_recognizer_options.verification.max_continuation)));
   g_recognizer_options.verification.continuity_step_m = std::stod(Arg(argc, argv, "--continuity-step", std::to_string(g_recognizer_options.verification.continuity_step_m)));
   g_recognizer_options.verification.max_table_penetration_m = std::stod(Arg(argc, argv, "--max-penetration", std::to_string(g_recognizer_options.verification.max_table_penetration_m)));
+  {
+    auto& a = g_recognizer_options.pose_alternatives;
+    a.max_alternatives = std::stoi(Arg(argc, argv, "--alternatives", std::to_string(a.max_alternatives)));
+    a.yaw_steps = std::stoi(Arg(argc, argv, "--alternative-yaw-steps", std::to_string(a.yaw_steps)));
+    a.min_gain_fraction = std::stod(Arg(argc, argv, "--alternative-min-gain", std::to_string(a.min_gain_fraction)));
+    a.flips = !bench::HasFlag(argc, argv, "--no-alternative-flips");
+  }
   g_detections_csv = Arg(argc, argv, "--detections-csv", "");
   g_scene_offset = std::stoi(Arg(argc, argv, "--scene-offset", "0"));
   {
@@ -453,6 +463,11 @@ int main(int argc, char** argv) {
                        {"max_continuation", g_recognizer_options.verification.max_continuation},
                        {"continuity_step_m", g_recognizer_options.verification.continuity_step_m},
                        {"max_table_penetration_m", g_recognizer_options.verification.max_table_penetration_m},
+                       {"pose_alternatives",
+                        {{"max_alternatives", g_recognizer_options.pose_alternatives.max_alternatives},
+                         {"yaw_steps", g_recognizer_options.pose_alternatives.yaw_steps},
+                         {"flips", g_recognizer_options.pose_alternatives.flips},
+                         {"min_gain_fraction", g_recognizer_options.pose_alternatives.min_gain_fraction}}},
                        {"num_threads", g_recognizer_options.num_threads},
                        {"range_denoise",
                         {{"enabled", g_recognizer_options.range_denoise.enabled},

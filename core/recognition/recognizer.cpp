@@ -31,6 +31,7 @@ Status RecognizerOptions::Validate() const {
   VANTAGE_RETURN_IF_ERROR(grouping.Validate());
   VANTAGE_RETURN_IF_ERROR(icp.Validate());
   VANTAGE_RETURN_IF_ERROR(verification.Validate());
+  VANTAGE_RETURN_IF_ERROR(pose_alternatives.Validate());
   if (top_templates < 1) return InvalidArgument("recognizer.top_templates must be >= 1");
   if (icp_max_points < 10) return InvalidArgument("recognizer.icp_max_points must be >= 10");
   if (query_max_keypoints < 0) return InvalidArgument("recognizer.query_max_keypoints must be >= 0");
@@ -269,16 +270,69 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     context.table_plane_C = seg.plane;
     VANTAGE_ASSIGN_OR_RETURN(auto verdicts,
                              VerifyHypotheses(depth, camera, *renderer_, hyps, verification, context));
+    const auto take_verdict = [&](const VerificationResult& v, Detection& d) {
+      d.score = v.score;
+      d.support_fraction = v.support_fraction();
+      d.continuation = v.continuation(verification.min_edges);
+      d.table_penetration_m = v.penetration_m;
+    };
     for (size_t i = 0; i < candidates.size(); ++i) {
       if (!verdicts[i].kept) continue;
       Detection d = candidates[i];
-      d.score = verdicts[i].score;
-      d.support_fraction = verdicts[i].support_fraction();
-      d.continuation = verdicts[i].continuation(verification.min_edges);
-      d.table_penetration_m = verdicts[i].penetration_m;
+      take_verdict(verdicts[i], d);
       result.detections.push_back(d);
     }
     result.times.verification_ms = Ms(t);
+
+    // 4. Turned poses of the detections (pose_alternatives.h): refined by
+    //    ICP (counted in icp_ms) and verified (in verification_ms); one
+    //    replaces the detection's pose when it scores higher.
+    if (options_.pose_alternatives.max_alternatives > 0 && !result.detections.empty()) {
+      if (stop_before("the pose alternatives")) return failure;
+      struct Alternative {
+        size_t detection;
+        Pose3 X_CO;
+        double icp_rmse_m = 0, icp_ms = 0;
+      };
+      std::vector<std::vector<Alternative>> per_detection(result.detections.size());
+      ParallelFor(static_cast<int>(result.detections.size()), options_.num_threads, [&](int i) {
+        const Detection& d = result.detections[i];
+        const auto tj = std::chrono::steady_clock::now();
+        const int m = d.model_index;
+        const auto& source = work[d.cluster].icp_source;
+        auto alternatives = BetterPoseAlternatives(source, model_indices_[m], d.X_CO, options_.pose_alternatives,
+                                                   &db_->models()[m].samples_O.normals);
+        if (!alternatives.ok()) return fail(alternatives.status());
+        for (const PoseAlternative& a : *alternatives) {
+          auto icp = AlignIcp(source, model_indices_[m], a.X_CO.inverse(), options_.icp, &db_->models()[m].samples_O.normals);
+          if (icp.ok()) per_detection[i].push_back({static_cast<size_t>(i), icp->X_TS.inverse(), icp->rmse_m});
+        }
+        if (!per_detection[i].empty()) per_detection[i].front().icp_ms = Ms(tj);
+      });
+      if (failed) return failure;
+      std::vector<Alternative> alternatives;
+      for (auto& v : per_detection) alternatives.insert(alternatives.end(), v.begin(), v.end());
+      if (!alternatives.empty()) {
+        t = std::chrono::steady_clock::now();
+        std::vector<HypothesisToVerify> alt_hyps;
+        for (const Alternative& a : alternatives) {
+          const int m = result.detections[a.detection].model_index;
+          const BoundingSphere& b = bounds_[m];
+          alt_hyps.push_back({mesh_ids_[m], a.X_CO, b.centre_O, b.radius_m, &penetration_samples_[m]});
+          result.times.icp_ms += a.icp_ms;
+        }
+        VANTAGE_ASSIGN_OR_RETURN(auto alt_verdicts,
+                                 VerifyHypotheses(depth, camera, *renderer_, alt_hyps, verification, context));
+        for (size_t k = 0; k < alternatives.size(); ++k) {
+          Detection& d = result.detections[alternatives[k].detection];
+          if (!alt_verdicts[k].accepted || alt_verdicts[k].score <= d.score) continue;
+          d.X_CO = alternatives[k].X_CO;
+          d.icp_rmse_m = alternatives[k].icp_rmse_m;
+          take_verdict(alt_verdicts[k], d);
+        }
+        result.times.verification_ms += Ms(t);
+      }
+    }
   } else {
     result.detections = std::move(candidates);
   }

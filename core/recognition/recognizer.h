@@ -16,6 +16,7 @@
 #include "core/common/status.h"
 #include "core/mesh/object_database.h"
 #include "core/recognition/grouping.h"
+#include "core/recognition/pose_alternatives.h"
 #include "core/recognition/range_denoise.h"
 #include "core/recognition/icp.h"
 #include "core/recognition/recognition_database.h"
@@ -55,6 +56,9 @@ struct RecognizerOptions {
   // iterations (the inlier distance has shrunk to its floor after 13) do.
   IcpOptions icp{.max_iterations = 20};
   VerificationOptions verification;
+  // After verification, every detection's pose turned about its own axes
+  // (pose_alternatives.h); max_alternatives = 0 turns this off.
+  PoseAlternativesOptions pose_alternatives;
   Status Validate() const;
 };
 
