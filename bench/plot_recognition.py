@@ -60,6 +60,44 @@ def noise(points, path, without=None):
     plt.close(fig)
 
 
+STAGES = [("vp_tree", "VP-Tree"), ("+grouping", "+ grouping"), ("+icp", "+ ICP"),
+          ("+verification", "+ verification\n(full pipeline)")]
+
+
+def scene_stages(scenes, path):
+    """Precision, recall and ADD(-S) per stage, and the full pipeline's time by stage."""
+    stages = [(key, label) for key, label in STAGES if key in scenes]
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [3, 2]})
+    metrics = [("precision", "precision"), ("recall", "recall"), ("add_under_10pct_of_diameter", "ADD(-S) < 10 %")]
+    width = 0.26
+    for i, (metric, label) in enumerate(metrics):
+        xs = [j + (i - 1) * width for j in range(len(stages))]
+        values = [scenes[key][metric] for key, _ in stages]
+        bars = ax.bar(xs, values, width, label=label)
+        for bar, v in zip(bars, values):
+            ax.text(bar.get_x() + bar.get_width() / 2, v + 0.01, f"{v:.2f}", ha="center", fontsize=7)
+    ax.axhline(0.9, color="gray", linestyle=":", linewidth=1)
+    ax.axhline(0.8, color="gray", linestyle=":", linewidth=1)
+    ax.set_xticks(range(len(stages)))
+    ax.set_xticklabels([label for _, label in stages], fontsize=8)
+    ax.set_ylim(0, 1.08)
+    ax.set_title(f"{scenes['scenes']} cluttered scenes: what each stage adds (targets 0.9 / 0.8 dotted)", fontsize=9)
+    ax.legend(fontsize=8, loc="upper left")
+    full = scenes.get("+verification")
+    if full:
+        times = full["mean_stage_ms"]
+        names = sorted(times, key=lambda k: times[k])
+        bx.barh(names, [times[k] for k in names], color="tab:gray")
+        for y, k in enumerate(names):
+            bx.text(times[k] + 3, y, f"{times[k]:.0f}", va="center", fontsize=8)
+        bx.set_xlabel("thread-ms per scene (2 threads)")
+        bx.set_title(f"full pipeline: {full['median_scene_ms']:.0f} ms median per scene", fontsize=9)
+        bx.set_xlim(0, max(times.values()) * 1.2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main():
     data = json.load(open(sys.argv[1]))
     out = sys.argv[2] if len(sys.argv) > 2 else "."
@@ -69,6 +107,8 @@ def main():
         confusion(data["confusion"]["template_views"], "template views", os.path.join(out, "confusion_templates.png"))
     if "noise" in data:
         noise(data["noise"], os.path.join(out, "noise_curve.png"), data.get("noise_without_range_denoise"))
+    if "scenes" in data:
+        scene_stages(data["scenes"], os.path.join(out, "scene_stages.png"))
 
 
 if __name__ == "__main__":

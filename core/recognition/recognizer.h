@@ -5,6 +5,7 @@
 //   templates (class + coarse pose) → for the best templates: descriptor
 //   correspondences, geometric-consistency grouping (pose), robust ICP
 //   (refined pose) → global hypothesis verification over the whole scene →
+//   turned poses of each detection tried (pose_alternatives.h) →
 //   detections (model, X_CO, score).
 // Each stage can be switched off, so its gain can be measured.
 
