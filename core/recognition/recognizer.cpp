@@ -292,9 +292,10 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
       struct Alternative {
         size_t detection;
         Pose3 X_CO;
-        double icp_rmse_m = 0, icp_ms = 0;
+        double icp_rmse_m = 0;
       };
       std::vector<std::vector<Alternative>> per_detection(result.detections.size());
+      std::vector<double> search_ms(result.detections.size(), 0.0);
       ParallelFor(static_cast<int>(result.detections.size()), options_.num_threads, [&](int i) {
         const Detection& d = result.detections[i];
         const auto tj = std::chrono::steady_clock::now();
@@ -307,9 +308,10 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
           auto icp = AlignIcp(source, model_indices_[m], a.X_CO.inverse(), options_.icp, &db_->models()[m].samples_O.normals);
           if (icp.ok()) per_detection[i].push_back({static_cast<size_t>(i), icp->X_TS.inverse(), icp->rmse_m});
         }
-        if (!per_detection[i].empty()) per_detection[i].front().icp_ms = Ms(tj);
+        search_ms[i] = Ms(tj);
       });
       if (failed) return failure;
+      for (double ms : search_ms) result.times.icp_ms += ms;
       std::vector<Alternative> alternatives;
       for (auto& v : per_detection) alternatives.insert(alternatives.end(), v.begin(), v.end());
       if (!alternatives.empty()) {
@@ -319,7 +321,6 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
           const int m = result.detections[a.detection].model_index;
           const BoundingSphere& b = bounds_[m];
           alt_hyps.push_back({mesh_ids_[m], a.X_CO, b.centre_O, b.radius_m, &penetration_samples_[m]});
-          result.times.icp_ms += a.icp_ms;
         }
         VANTAGE_ASSIGN_OR_RETURN(auto alt_verdicts,
                                  VerifyHypotheses(depth, camera, *renderer_, alt_hyps, verification, context));
