@@ -102,6 +102,16 @@ Result<ClusterRanking> Recognizer::Classify(const std::vector<Eigen::Vector3f>& 
   return out;
 }
 
+Result<IcpResult> Recognizer::RefinePose(const std::vector<Eigen::Vector3f>& points_C, int model,
+                                         const Pose3& X_CO) const {
+  return AlignIcp(points_C, model_indices_[model], X_CO.inverse(), options_.icp, &db_->models()[model].samples_O.normals);
+}
+
+HypothesisToVerify Recognizer::ToVerify(int model, const Pose3& X_CO) const {
+  const BoundingSphere& b = bounds_[model];
+  return {mesh_ids_[model], X_CO, b.centre_O, b.radius_m, &penetration_samples_[model]};
+}
+
 Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const PinholeCamera& camera,
                                                const ShouldStopFn& should_stop) const {
   VANTAGE_RETURN_IF_ERROR(camera.Validate());
@@ -227,8 +237,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
         return;
       const auto tj = std::chrono::steady_clock::now();
       const int m = job.match.model_index;
-      auto icp = AlignIcp(work[job.cluster].icp_source, model_indices_[m], job.X_CO.inverse(), options_.icp,
-                          &db_->models()[m].samples_O.normals);
+      auto icp = RefinePose(work[job.cluster].icp_source, m, job.X_CO);
       if (icp.ok()) {
         job.X_CO = icp->X_TS.inverse();
         job.icp_rmse_m = icp->rmse_m;
@@ -258,11 +267,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
     if (stop_before("verification")) return failure;
     t = std::chrono::steady_clock::now();
     std::vector<HypothesisToVerify> hyps;
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      const BoundingSphere& b = bounds_[candidates[i].model_index];
-      hyps.push_back({mesh_ids_[candidates[i].model_index], candidates[i].X_CO, b.centre_O, b.radius_m,
-                      &penetration_samples_[candidates[i].model_index]});
-    }
+    for (const Detection& c : candidates) hyps.push_back(ToVerify(c.model_index, c.X_CO));
     VerificationOptions verification = options_.verification;
     verification.num_threads = options_.num_threads;
     VerificationContext context;
@@ -305,7 +310,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
                                                    &db_->models()[m].samples_O.normals);
         if (!alternatives.ok()) return fail(alternatives.status());
         for (const PoseAlternative& a : *alternatives) {
-          auto icp = AlignIcp(source, model_indices_[m], a.X_CO.inverse(), options_.icp, &db_->models()[m].samples_O.normals);
+          auto icp = RefinePose(source, m, a.X_CO);
           if (icp.ok()) per_detection[i].push_back({static_cast<size_t>(i), icp->X_TS.inverse(), icp->rmse_m});
         }
         search_ms[i] = Ms(tj);
@@ -317,11 +322,8 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
       if (!alternatives.empty()) {
         t = std::chrono::steady_clock::now();
         std::vector<HypothesisToVerify> alt_hyps;
-        for (const Alternative& a : alternatives) {
-          const int m = result.detections[a.detection].model_index;
-          const BoundingSphere& b = bounds_[m];
-          alt_hyps.push_back({mesh_ids_[m], a.X_CO, b.centre_O, b.radius_m, &penetration_samples_[m]});
-        }
+        for (const Alternative& a : alternatives)
+          alt_hyps.push_back(ToVerify(result.detections[a.detection].model_index, a.X_CO));
         VANTAGE_ASSIGN_OR_RETURN(auto alt_verdicts,
                                  VerifyHypotheses(depth, camera, *renderer_, alt_hyps, verification, context));
         for (size_t k = 0; k < alternatives.size(); ++k) {

@@ -125,6 +125,10 @@ class Recognizer {
   Recognizer() = default;
   FeatureOptions QueryFeatureOptions() const;
   std::vector<VpTemplateMatch> RankTemplatesByMatches(const Eigen::MatrixXf& descriptors) const;
+  // ICP of a cluster's points against a model's samples, from X_CO.
+  Result<IcpResult> RefinePose(const std::vector<Eigen::Vector3f>& points_C, int model, const Pose3& X_CO) const;
+  // The verification input of a model at X_CO.
+  HypothesisToVerify ToVerify(int model, const Pose3& X_CO) const;
   std::shared_ptr<const RecognitionDatabase> db_;
   RecognizerOptions options_;
   std::unique_ptr<Renderer> renderer_;
