@@ -47,8 +47,9 @@ RecognizerOptions g_recognizer_options;  // the defaults, or overridden by flags
 // Scenes are numbered from here: 0 is the reported test set (seeds 5000+);
 // choose parameters on another range (e.g. --scene-offset 1000), not on it.
 int g_scene_offset = 0;
-// --detections-csv: every detection of the full pipeline with its
-// verification numbers and how it was counted (for studying false positives).
+// --detections-csv: every detection of every pipeline configuration run,
+// with its verification numbers, how it was counted, and its errors against
+// the nearest visible object of its model (for studying false positives).
 std::string g_detections_csv;
 
 std::shared_ptr<const RecognitionDatabase> LoadOrBuild(const ObjectDatabase& objects, const std::string& cache_dir) {
@@ -267,9 +268,11 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
         for (const Gt& g : gt) {
           if (g.model != d.model_index) continue;
           const double dc = ((g.X_CO.cast<float>() * c_O) - (d.X_CO.cast<float>() * c_O)).norm();
-          if (dc < best_c) best_c = dc, best_o = (g.X_CO.translation() - d.X_CO.translation()).norm(),
-                           best_rot = RotationErrorDeg(m, d.X_CO, g.X_CO),
-                           axis_O = Eigen::AngleAxisd(g.X_CO.linear().transpose() * d.X_CO.linear()).axis();
+          if (dc >= best_c) continue;
+          best_c = dc;
+          best_o = (g.X_CO.translation() - d.X_CO.translation()).norm();
+          best_rot = RotationErrorDeg(m, d.X_CO, g.X_CO);
+          axis_O = Eigen::AngleAxisd(g.X_CO.linear().transpose() * d.X_CO.linear()).axis();
         }
         csv << configs[c].name << ',' << s << ',' << d.model << ',' << outcome << ',' << d.score << ','
             << d.support_fraction << ',' << d.continuation << ',' << d.vp_tree_score << ',' << d.icp_rmse_m << ','
