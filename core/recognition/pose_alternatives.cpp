@@ -19,11 +19,17 @@ Status PoseAlternativesOptions::Validate() const {
 }
 
 int CountInliers(const std::vector<Eigen::Vector3f>& points_C, const PointIndex& model_O, const Pose3& X_CO,
-                 double inlier_distance_m) {
+                 double inlier_distance_m, Eigen::Vector3d* centre_C) {
   const Eigen::Isometry3f X_OC = X_CO.inverse().cast<float>();
   const float r2 = static_cast<float>(inlier_distance_m * inlier_distance_m);
   int n = 0;
-  for (const Eigen::Vector3f& p : points_C) n += model_O.NearestWithin(X_OC * p, r2).first >= 0;
+  Eigen::Vector3d sum_C = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : points_C) {
+    if (model_O.NearestWithin(X_OC * p, r2).first < 0) continue;
+    ++n;
+    sum_C += p.cast<double>();
+  }
+  if (centre_C && n > 0) *centre_C = sum_C / n;
   return n;
 }
 
@@ -33,18 +39,10 @@ Result<std::vector<PoseAlternative>> BetterPoseAlternatives(const std::vector<Ei
                                                             const std::vector<Eigen::Vector3f>* normals_O) {
   VANTAGE_RETURN_IF_ERROR(opt.Validate());
   // The points the pose explains, and their centre: the pivot.
-  const Eigen::Isometry3f X_OC = X_CO.inverse().cast<float>();
-  const float r2 = static_cast<float>(opt.inlier_distance_m * opt.inlier_distance_m);
   Eigen::Vector3d pivot_C = Eigen::Vector3d::Zero();
-  int inliers = 0;
-  for (const Eigen::Vector3f& p : points_C) {
-    if (model_O.NearestWithin(X_OC * p, r2).first < 0) continue;
-    pivot_C += p.cast<double>();
-    ++inliers;
-  }
+  const int inliers = CountInliers(points_C, model_O, X_CO, opt.inlier_distance_m, &pivot_C);
   std::vector<PoseAlternative> better;
   if (inliers == 0) return better;
-  pivot_C /= inliers;
   const int needed =
       inliers + std::max(opt.min_gain_points, static_cast<int>(std::ceil(opt.min_gain_fraction * points_C.size())));
   if (needed > static_cast<int>(points_C.size())) return better;  // no turn can explain that many

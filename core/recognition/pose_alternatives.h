@@ -41,9 +41,10 @@ struct PoseAlternative {
 };
 
 // How many of `points_C` lie within `inlier_distance_m` of the model
-// (`model_O`, its surface samples) placed at X_CO.
+// (`model_O`, its surface samples) placed at X_CO; and, when `centre_C` is
+// given, their mean (unchanged when there are none).
 int CountInliers(const std::vector<Eigen::Vector3f>& points_C, const PointIndex& model_O, const Pose3& X_CO,
-                 double inlier_distance_m);
+                 double inlier_distance_m, Eigen::Vector3d* centre_C = nullptr);
 
 // The alternatives of X_CO that explain more of `points_C`, best first.
 // Empty when the pose explains none of the points, or so many that no turn
