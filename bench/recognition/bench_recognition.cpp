@@ -207,6 +207,12 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
   }
   std::vector<SceneStats> stats(configs.size());
   std::ofstream csv;
+  std::vector<Eigen::Vector3f> centroids_O;  // per model: of its surface samples, for the CSV
+  for (const ModelRecord& m : db->models()) {
+    Eigen::Vector3f c = Eigen::Vector3f::Zero();
+    for (const auto& p : m.samples_O.points_m) c += p;
+    centroids_O.push_back(c / static_cast<float>(std::max<size_t>(1, m.samples_O.points_m.size())));
+  }
   if (!g_detections_csv.empty()) {
     csv.open(g_detections_csv);
     csv << "config,scene,model,outcome,score,support_fraction,continuation,vp_tree_score,icp_rmse_m,centroid_dist_m,origin_dist_m,rot_deg,penetration_m,axis_x,axis_y,axis_z\n";
@@ -260,9 +266,7 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
         if (!csv.is_open()) return;
         // The nearest visible object of the same model, by the distance of the samples' centroids.
         const ModelRecord& m = db->models()[d.model_index];
-        Eigen::Vector3f c_O = Eigen::Vector3f::Zero();
-        for (const auto& p : m.samples_O.points_m) c_O += p;
-        c_O /= std::max<size_t>(1, m.samples_O.points_m.size());
+        const Eigen::Vector3f& c_O = centroids_O[d.model_index];
         double best_c = 1e9, best_o = 1e9, best_rot = -1;
         Eigen::Vector3d axis_O = Eigen::Vector3d::Zero();  // of the error rotation, in the true object frame
         for (const Gt& g : gt) {
