@@ -19,3 +19,6 @@ target_link_libraries(bench_orientation PRIVATE vantage_active vantage_sim vanta
 
 add_executable(bench_observation_model active/bench_observation_model.cpp)
 target_link_libraries(bench_observation_model PRIVATE vantage_active vantage_bench_util)
+
+# Table 6.1: learned greedy policies against the heuristic in the grid world.
+add_subdirectory(learning)

@@ -18,6 +18,7 @@
 #include <set>
 
 #include "client/commands.h"
+#include "client/active_demo_world.h"
 #include "client/recognition_client.h"
 #include "client/session_client.h"
 #include "core/common/random.h"
@@ -158,9 +159,7 @@ void RunActiveDemo(const ActiveDemoArgs& a) {
     Fail(InvalidArgument("--policy: unknown policy '" + a.policy + "' (static, random, greedy-mi, non-myopic)"));
   if (a.yaw_bins < 1) Fail(InvalidArgument("--yaw-bins must be >= 1"));
   if (a.max_steps < 1) Fail(InvalidArgument("--max-steps must be >= 1"));
-  NoiseOptions noise;
-  noise.kind = OrFail(ParseNoiseKind(a.noise));
-  if (noise.kind == NoiseKind::kStructuredLight) noise.max_incidence_rad = 1.35;  // as the observation model's sensor
+  const NoiseKind noise_kind = OrFail(ParseNoiseKind(a.noise));
   ObjectDatabase storage;
   const ObjectDatabase& objects = SelectDatabase(a.models_dir, a.scale, storage);
 
@@ -192,20 +191,17 @@ void RunActiveDemo(const ActiveDemoArgs& a) {
 
   // 2. The world: the object of interest in the middle at one of the yaw
   //    bins, occluders towards the first camera, clutter around.
-  RandomEngine rng = MakeEngine(a.seed, 0xde30);
-  const int true_bin = std::uniform_int_distribution<int>(0, a.yaw_bins - 1)(rng);
-  const double start_azimuth = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);
-  SceneGeneratorOptions so;
-  so.seed = a.seed;
-  so.num_objects = clutter.empty() ? 0 : a.objects;
-  so.candidates = clutter;
-  so.table.length_m = 1.0;
-  so.table.width_m = 0.8;
-  so.target = TargetPlacement{a.cls, 0.0, 0.0, 2 * kPi * true_bin / a.yaw_bins, false};
-  so.occluders.count = clutter.empty() ? 0 : a.occluders;
-  so.occluders.view_azimuth_rad = start_azimuth;
-  so.occluders.models = clutter;
-  const Scene scene = OrFail(GenerateScene(objects, so));
+  client::ActiveDemoWorldOptions wo;
+  wo.seed = a.seed;
+  wo.cls = a.cls;
+  wo.yaw_bins = a.yaw_bins;
+  wo.objects = a.objects;
+  wo.occluders = a.occluders;
+  wo.clutter = clutter;
+  const client::ActiveDemoWorld world = OrFail(client::MakeActiveDemoWorld(objects, wo));
+  NoiseOptions noise = world.noise;
+  noise.kind = noise_kind;
+  const Scene& scene = world.scene;
   std::printf("scene (seed %llu): %zu objects\n", static_cast<unsigned long long>(a.seed), scene.objects.size());
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const auto& o = scene.objects[i];
@@ -248,13 +244,13 @@ void RunActiveDemo(const ActiveDemoArgs& a) {
 
   // 4. The loop: observe, ask, move.
   std::filesystem::create_directories(a.out);
-  Pose3 X_WC = CameraLookingAt(Vec3(0, 0, 0.05), 1.0, start_azimuth, 45 * kPi / 180);
+  Pose3 X_WC = world.X_WC0;
   bool done = false;
   int step = 0;
   for (; step < a.max_steps && !done; ++step) {
     RenderOptions ro;
     ro.num_threads = 2;
-    const RenderOutput view = OrFail(renderer->Render(camera, X_WC, ro, noise, DeriveSeed(a.seed, 1000 + step)));
+    const RenderOutput view = OrFail(renderer->Render(camera, X_WC, ro, noise, world.NoiseSeed(step)));
     v1::ObserveResponse observed;
     if (auto st =
             sessions->ObserveDepthMm(id, DepthMm(view.depth), intrinsics, ToProto(X_WC), &observed, Ms(a.timeout_s));

@@ -36,8 +36,12 @@ target_link_libraries(vantage_pomdp PUBLIC vantage_common)
 # Active recognition (ch. 5): hypotheses, observation model, beliefs, view policies,
 # the active POMDP and the multi-object loop of Algorithm 1.
 add_library(vantage_active active/hypotheses.cpp active/occlusion.cpp active/planning_views.cpp active/belief.cpp
-            active/observation_model.cpp active/policies.cpp active/active_pomdp.cpp active/active_session.cpp)
+            active/observation_model.cpp active/policies.cpp active/active_pomdp.cpp active/active_session.cpp
+            active/detector_sensor.cpp active/scene_observation.cpp)
 target_link_libraries(vantage_active PUBLIC vantage_recognition vantage_pomdp)
+
+# learning/: max-margin greedy policies in a 2D grid world (ch. 6.3); its own CMakeLists.
+add_subdirectory(learning)
 
 if(VANTAGE_BUILD_TESTS)
   add_subdirectory(geometry/test)

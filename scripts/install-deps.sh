@@ -12,7 +12,7 @@ BUILD_PKGS=(
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   protobuf-compiler libprotobuf-dev libgrpc++-dev protobuf-compiler-grpc grpc-proto prometheus-cpp-dev
   python3 python3-grpcio python3-grpc-tools python3-protobuf python3-matplotlib python3-yaml
-  libpcl-dev libnanoflann-dev
+  libpcl-dev libnanoflann-dev libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 CONTAINER_PKGS=(podman runc uidmap slirp4netns fuse-overlayfs debootstrap)

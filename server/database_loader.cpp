@@ -91,31 +91,7 @@ Status SaveAtomically(const RecognitionDatabase& db, const std::string& path) {
 std::string CacheFileName(const ObjectDatabase& objects, const RecognitionDatabaseOptions& o) {
   Fnv1a h;
   h.Pod<std::int32_t>(RecognitionDatabase::kFormatVersion);
-  // A new option field changes these sizes (and so the key) even before it
-  // is added below.
-  for (std::size_t size : {sizeof(RecognitionDatabaseOptions), sizeof(TemplateOptions), sizeof(FeatureOptions),
-                           sizeof(VpTreeOptions)})
-    h.Pod<std::uint64_t>(size);
-  const auto& t = o.templates;
-  h.Pod<std::int32_t>(t.num_viewpoints);
-  h.Pod(t.radius_m);
-  for (double v : {static_cast<double>(t.camera.width_px), static_cast<double>(t.camera.height_px), t.camera.fx_px,
-                   t.camera.fy_px, t.camera.cx_px, t.camera.cy_px, t.camera.min_range_m, t.camera.max_range_m})
-    h.Pod(v);
-  const auto& f = o.features;
-  h.Pod<std::int32_t>(static_cast<int>(f.kind));
-  h.Pod(f.smoothing_radius_m);
-  h.Pod(f.keypoint_spacing_m);
-  h.Pod(f.normal_radius_m);
-  h.Pod(f.descriptor_radius_m);
-  h.Pod<std::int32_t>(f.max_keypoints);
-  h.Pod(f.seed);
-  h.Pod<std::int32_t>(o.tree.depth);
-  h.Pod<std::int32_t>(o.tree.branching);
-  h.Pod<std::int32_t>(o.tree.lloyd_iterations);
-  h.Pod(o.tree.seed);
-  h.Pod(o.cloud_voxel_m);
-  h.Pod<std::int32_t>(o.model_samples);
+  WriteFields(h, o);
   for (const auto& m : objects.models()) {
     h.String(m.name);
     h.Pod<std::uint8_t>(m.symmetric_about_z);

@@ -65,8 +65,8 @@ Result<std::shared_ptr<const LoadedDatabase>> LoadOrTrainDatabase(const Database
 
 // The cache file name for these models and options:
 // "recognition-<16 hex digits>.vdb", the hash covering the database format
-// version, every option that shapes the data (and the sizes of the option
-// structs, so that a new option changes the key), and each model's name and
+// version, the options' fields as the database file lists them
+// (VisitFields of RecognitionDatabaseOptions), and each model's name and
 // mesh. Thread counts are left out: they do not change the result.
 std::string CacheFileName(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options);
 // $VANTAGE_CACHE_DIR, else $HOME/.cache/vantage, else "" (no cache).

@@ -25,9 +25,14 @@ const prometheus::Histogram::BucketBoundaries kSessionLatencyBuckets = {
 
 }  // namespace
 
-struct Metrics::Families {
+struct RequestMetrics::Families {
   prometheus::Family<prometheus::Counter>* requests;
   prometheus::Family<prometheus::Histogram>* latency;
+  prometheus::Gauge* in_flight;
+  prometheus::Histogram::BucketBoundaries buckets;
+};
+
+struct Metrics::Families {
   prometheus::Family<prometheus::Histogram>* stages;
   prometheus::Gauge* load_seconds;
   prometheus::Gauge* ready;
@@ -54,27 +59,47 @@ int MetricsEndpoint::port() const {
   return ports.empty() ? 0 : ports.front();
 }
 
-Metrics::Metrics() : f_(std::make_unique<Families>()) {
+RequestMetrics::RequestMetrics(const Names& names, std::vector<double> latency_buckets_s)
+    : f_(std::make_unique<Families>()) {
+  const std::string& service = names.service;
   using namespace prometheus;
+  f_->buckets = std::move(latency_buckets_s);
   f_->requests = &BuildCounter()
-                      .Name("vantage_recognition_requests_total")
-                      .Help("RecognitionService calls by RPC and gRPC status code")
+                      .Name(names.requests_total)
+                      .Help(service + " calls by RPC and gRPC status code")
                       .Register(*registry_);
   f_->latency = &BuildHistogram()
-                     .Name("vantage_recognition_request_duration_seconds")
-                     .Help("Time in the server per RecognitionService call, seconds")
+                     .Name(names.duration_seconds)
+                     .Help("Time in the server per " + service + " call, seconds")
                      .Register(*registry_);
+  f_->in_flight = &BuildGauge()
+                       .Name(names.in_flight)
+                       .Help(service + " calls being handled")
+                       .Register(*registry_)
+                       .Add({});
+}
+
+RequestMetrics::~RequestMetrics() = default;
+
+void RequestMetrics::RecordRequest(const std::string& rpc, grpc::StatusCode code, double seconds) {
+  f_->requests->Add({{"rpc", rpc}, {"code", GrpcCodeName(code)}}).Increment();
+  f_->latency->Add({{"rpc", rpc}}, f_->buckets).Observe(seconds);
+}
+
+void RequestMetrics::AddInFlight(int delta) { f_->in_flight->Increment(delta); }
+
+Metrics::Metrics()
+    : RequestMetrics({"vantage_recognition_requests_total", "vantage_recognition_request_duration_seconds",
+                      "vantage_recognition_requests_in_flight", "RecognitionService"},
+                     kLatencyBuckets),
+      f_(std::make_unique<Families>()) {
+  using namespace prometheus;
   f_->stages = &BuildHistogram()
                     .Name("vantage_recognition_stage_duration_seconds")
                     .Help("Time per recognition pipeline stage of successful Recognize calls, seconds")
                     .Register(*registry_);
   const char* names[6] = {"segmentation", "features", "vp_tree", "grouping", "icp", "verification"};
   for (int i = 0; i < 6; ++i) f_->stage[i] = &f_->stages->Add({{"stage", names[i]}}, kLatencyBuckets);
-  in_flight_ = &BuildGauge()
-                    .Name("vantage_recognition_requests_in_flight")
-                    .Help("RecognitionService calls being handled")
-                    .Register(*registry_)
-                    .Add({});
   f_->load_seconds = &BuildGauge()
                           .Name("vantage_recognition_database_load_seconds")
                           .Help("Wall time it took to load or train the recognition database, seconds (0 until loaded)")
@@ -94,17 +119,10 @@ Metrics::Metrics() : f_(std::make_unique<Families>()) {
 
 Metrics::~Metrics() = default;
 
-void Metrics::RecordRequest(const std::string& rpc, grpc::StatusCode code, double seconds) {
-  f_->requests->Add({{"rpc", rpc}, {"code", GrpcCodeName(code)}}).Increment();
-  f_->latency->Add({{"rpc", rpc}}, kLatencyBuckets).Observe(seconds);
-}
-
 void Metrics::RecordStages(const StageTimes& t) {
   const double ms[6] = {t.segmentation_ms, t.features_ms, t.vp_tree_ms, t.grouping_ms, t.icp_ms, t.verification_ms};
   for (int i = 0; i < 6; ++i) f_->stage[i]->Observe(ms[i] / 1000.0);
 }
-
-void Metrics::AddInFlight(int delta) { in_flight_->Increment(delta); }
 
 void Metrics::SetDatabase(bool ready, double load_seconds, int templates) {
   f_->ready->Set(ready ? 1 : 0);
@@ -113,26 +131,19 @@ void Metrics::SetDatabase(bool ready, double load_seconds, int templates) {
 }
 
 struct SessionMetrics::Families {
-  prometheus::Family<prometheus::Counter>* requests;
-  prometheus::Family<prometheus::Histogram>* latency;
   prometheus::Family<prometheus::Counter>* ended;
   prometheus::Family<prometheus::Counter>* policies;
-  prometheus::Gauge* in_flight;
   prometheus::Gauge* sessions;
   prometheus::Gauge* ready;
   prometheus::Gauge* load_seconds;
 };
 
-SessionMetrics::SessionMetrics() : f_(std::make_unique<Families>()) {
+SessionMetrics::SessionMetrics()
+    : RequestMetrics({"vantage_session_requests_total", "vantage_session_request_duration_seconds",
+                      "vantage_session_requests_in_flight", "SessionService"},
+                     kSessionLatencyBuckets),
+      f_(std::make_unique<Families>()) {
   using namespace prometheus;
-  f_->requests = &BuildCounter()
-                      .Name("vantage_session_requests_total")
-                      .Help("SessionService calls by RPC and gRPC status code")
-                      .Register(*registry_);
-  f_->latency = &BuildHistogram()
-                     .Name("vantage_session_request_duration_seconds")
-                     .Help("Time in the server per SessionService call, seconds")
-                     .Register(*registry_);
   f_->ended = &BuildCounter()
                    .Name("vantage_session_sessions_ended_total")
                    .Help("Sessions ended, by reason: closed by the client or expired after the idle timeout")
@@ -141,11 +152,6 @@ SessionMetrics::SessionMetrics() : f_(std::make_unique<Families>()) {
                       .Name("vantage_session_policies_total")
                       .Help("NON_MYOPIC policies given to new sessions, by source: solved, memory or file")
                       .Register(*registry_);
-  f_->in_flight = &BuildGauge()
-                       .Name("vantage_session_requests_in_flight")
-                       .Help("SessionService calls being handled")
-                       .Register(*registry_)
-                       .Add({});
   f_->sessions = &BuildGauge()
                       .Name("vantage_session_sessions")
                       .Help("Open sessions")
@@ -166,12 +172,6 @@ SessionMetrics::SessionMetrics() : f_(std::make_unique<Families>()) {
 
 SessionMetrics::~SessionMetrics() = default;
 
-void SessionMetrics::RecordRequest(const std::string& rpc, grpc::StatusCode code, double seconds) {
-  f_->requests->Add({{"rpc", rpc}, {"code", GrpcCodeName(code)}}).Increment();
-  f_->latency->Add({{"rpc", rpc}}, kSessionLatencyBuckets).Observe(seconds);
-}
-
-void SessionMetrics::AddInFlight(int delta) { f_->in_flight->Increment(delta); }
 void SessionMetrics::SetSessions(int open) { f_->sessions->Set(open); }
 void SessionMetrics::SessionEnded(const std::string& reason) { f_->ended->Add({{"reason", reason}}).Increment(); }
 void SessionMetrics::PolicyProvided(const std::string& source) { f_->policies->Add({{"source", source}}).Increment(); }

@@ -62,29 +62,46 @@ class MetricsEndpoint {
   std::unique_ptr<prometheus::Exposer> exposer_;
 };
 
-class Metrics : public MetricsEndpoint {
+// What every server counts of its calls (RpcScope records them): calls by
+// RPC and code, their durations, and the calls in flight.
+class RequestMetrics : public MetricsEndpoint {
  public:
-  Metrics();
-  ~Metrics() override;
-
+  ~RequestMetrics() override;
   void RecordRequest(const std::string& rpc, grpc::StatusCode code, double seconds);
-  void RecordStages(const StageTimes& times_ms);
-  void SetDatabase(bool ready, double load_seconds, int templates);
   void AddInFlight(int delta);  // +1 when a call starts, -1 when it ends
+
+ protected:
+  struct Names {
+    std::string requests_total;     // counter {rpc, code}
+    std::string duration_seconds;   // histogram {rpc}
+    std::string in_flight;          // gauge
+    std::string service;            // "RecognitionService", for the help texts
+  };
+  RequestMetrics(const Names& names, std::vector<double> latency_buckets_s);
 
  private:
   struct Families;
   std::unique_ptr<Families> f_;
-  prometheus::Gauge* in_flight_ = nullptr;
 };
 
-class SessionMetrics : public MetricsEndpoint {
+class Metrics : public RequestMetrics {
+ public:
+  Metrics();
+  ~Metrics() override;
+
+  void RecordStages(const StageTimes& times_ms);
+  void SetDatabase(bool ready, double load_seconds, int templates);
+
+ private:
+  struct Families;
+  std::unique_ptr<Families> f_;
+};
+
+class SessionMetrics : public RequestMetrics {
  public:
   SessionMetrics();
   ~SessionMetrics() override;
 
-  void RecordRequest(const std::string& rpc, grpc::StatusCode code, double seconds);
-  void AddInFlight(int delta);
   void SetSessions(int open);
   void SessionEnded(const std::string& reason);  // "closed" or "expired"
   void PolicyProvided(const std::string& source);  // "solved", "memory" or "file"
@@ -94,6 +111,5 @@ class SessionMetrics : public MetricsEndpoint {
   struct Families;
   std::unique_ptr<Families> f_;
 };
-
 
 }  // namespace vantage::server

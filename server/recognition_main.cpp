@@ -7,25 +7,16 @@
 // on. SIGTERM / SIGINT shut down gracefully (in-flight calls get
 // --shutdown-grace-s to finish; then they are cancelled, which stops their
 // work between pipeline stages).
-#include <grpcpp/ext/proto_server_reflection_plugin.h>
-#include <grpcpp/grpcpp.h>
-#include <grpcpp/health_check_service_interface.h>
-#include <pthread.h>
-#include <signal.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <atomic>
-#include <chrono>
-#include <cstdio>
-#include <filesystem>
 #include <thread>
 
 #include "server/database_loader.h"
 #include "server/metrics.h"
 #include "server/server_startup.h"
 #include "server/recognition_service.h"
+#include "server/server_runner.h"
 
 namespace {
 
@@ -50,6 +41,7 @@ struct Flags {
 };
 
 int Run(const Flags& flags) {
+  BlockServerSignals();  // before any thread starts: signals go to RunServer's sigwait
   spdlog::set_level(spdlog::level::from_str(flags.log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [vantage-recognition] %v");
 
@@ -72,95 +64,33 @@ int Run(const Flags& flags) {
   }
   const DatabaseSource source = std::move(db_source).value();
 
-  // Signals go to sigwait below, not to whichever thread runs: block them
-  // before any thread is created (threads inherit the mask).
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGUSR1);  // sent by the loader when the database cannot be loaded
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-
   Metrics metrics;
-  int metrics_port = 0;
-  if (!flags.metrics_listen.empty()) {
-    if (Status st = metrics.Serve(flags.metrics_listen); !st.ok()) {
-      spdlog::error("{}", st.message());
-      return 1;
-    }
-    metrics_port = metrics.port();
-    spdlog::info("metrics on http://{}/metrics", WithPort(flags.metrics_listen, metrics_port));
-  }
-
   LoadProgress progress;
   RecognitionServiceImpl service(so, &metrics, &progress);
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int grpc_port = 0;
-  builder.AddListeningPort(flags.listen, grpc::InsecureServerCredentials(), &grpc_port);
-  builder.SetMaxReceiveMessageSize(static_cast<int>(so.max_message_bytes));
-  builder.RegisterService(&service);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (!server || grpc_port == 0) {
-    spdlog::error("--listen: cannot listen on '{}'", flags.listen);
-    return 1;
-  }
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  health->SetServingStatus(false);
-  health->SetServingStatus(kServiceName, false);
-  const std::string address = WithPort(flags.listen, grpc_port);
-  spdlog::info("listening on {} (health NOT_SERVING until the database is ready; max message {} MB, {} workers)",
-               address, flags.max_message_mb, flags.threads);
-  if (!flags.port_file.empty() && !WritePortFile(flags.port_file, address, grpc_port, metrics_port))
-    spdlog::warn("--port-file: cannot write '{}'", flags.port_file);
-
-  // The database, on a background thread.
-  std::atomic<bool> loader_done{false};
-  std::atomic<int> load_failed{0};
-  std::thread loader([&] {
+  ServerSpec spec;
+  spec.name = "vantage-recognition";
+  spec.listen = flags.listen;
+  spec.metrics_listen = flags.metrics_listen;
+  spec.port_file = flags.port_file;
+  spec.shutdown_grace_s = flags.shutdown_grace_s;
+  spec.max_message_bytes = so.max_message_bytes;
+  spec.health_services = {kServiceName};
+  spec.listening_note = "max message " + std::to_string(flags.max_message_mb) + " MB, " +
+                        std::to_string(flags.threads) + " workers";
+  spec.metrics = &metrics;
+  spec.service = &service;
+  spec.load = [&](ServerControl&) -> Status {
     auto loaded = LoadOrTrainDatabase(source, &progress);
-    if (!loaded.ok()) {
-      spdlog::error("cannot load the recognition database: {}", loaded.status().ToString());
-      load_failed = 1;
-      loader_done = true;
-      kill(getpid(), SIGUSR1);
-      return;
-    }
+    if (!loaded.ok()) return Status(loaded.status().code(), "cannot load the recognition database: " +
+                                                                loaded.status().message());
     const auto& db = *loaded;
     metrics.SetDatabase(true, db->load_seconds, static_cast<int>(db->database->templates().size()));
     service.SetDatabase(db);
-    health->SetServingStatus(kServiceName, true);
-    health->SetServingStatus(true);
     spdlog::info("SERVING: {} models, {} templates, database {} from {} in {:.1f} s", db->models.size(),
                  db->database->templates().size(), db->id, db->origin, db->load_seconds);
-    loader_done = true;
-  });
-
-  int sig = 0;
-  sigwait(&signals, &sig);
-  const int exit_code = load_failed ? 1 : 0;
-  spdlog::info("{}; shutting down (grace {:.1f} s)", sig == SIGUSR1 ? "no database" : strsignal(sig),
-               flags.shutdown_grace_s);
-  health->SetServingStatus(false);
-  health->SetServingStatus(kServiceName, false);
-  server->Shutdown(std::chrono::system_clock::now() +
-                   std::chrono::milliseconds(static_cast<long>(flags.shutdown_grace_s * 1000)));
-  server->Wait();
-  if (!flags.port_file.empty()) {
-    std::error_code ec;
-    std::filesystem::remove(flags.port_file, ec);
-  }
-  if (!loader_done) {
-    // Training cannot be interrupted; its result is not needed any more.
-    spdlog::info("stopped while the database was loading; exiting without waiting for it");
-    spdlog::shutdown();
-    std::fflush(nullptr);
-    std::_Exit(exit_code);
-  }
-  loader.join();
-  spdlog::info("stopped");
-  return exit_code;
+    return Status::Ok();
+  };
+  return RunServer(spec);
 }
 
 }  // namespace

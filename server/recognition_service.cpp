@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "server/proto_convert.h"
+#include "server/rpc_scope.h"
 #include "server/status_mapping.h"
 
 namespace vantage::server {
@@ -106,15 +107,6 @@ class WorkerSlot {
   std::counting_semaphore<>* s_;
 };
 
-// Why a call should stop, if it should: the client's deadline or its cancellation.
-std::optional<Status> StopReason(grpc::ServerContext* context) {
-  const auto deadline = context->deadline();
-  if (deadline != std::chrono::system_clock::time_point::max() && std::chrono::system_clock::now() >= deadline)
-    return DeadlineExceeded("the client's deadline passed");
-  if (context->IsCancelled()) return Cancelled("the client cancelled the call");
-  return std::nullopt;
-}
-
 }  // namespace
 
 Status ServiceOptions::Validate() const {
@@ -139,46 +131,28 @@ std::shared_ptr<const LoadedDatabase> RecognitionServiceImpl::Database() const {
   return db_;
 }
 
-grpc::Status RecognitionServiceImpl::Unavailable() const {
+Status RecognitionServiceImpl::Unavailable() const {
   std::string what = "the recognition database is loading";
   if (progress_ && progress_->training && progress_->total > 0)
     what += " (training: " + std::to_string(100 * progress_->done / progress_->total) + "%)";
-  return grpc::Status(grpc::StatusCode::UNAVAILABLE,
-                      what + "; retry when the health service reports SERVING for vantage.v1.RecognitionService");
+  return vantage::Unavailable(what + "; retry when the health service reports SERVING for vantage.v1.RecognitionService");
 }
 
 Status RecognitionServiceImpl::AcquireWorker(grpc::ServerContext* context) {
   while (!workers_.try_acquire_for(std::chrono::milliseconds(20))) {
-    if (auto stop = StopReason(context))
-      return Status(stop->code(), stop->message() + " while the call waited for a free worker (--threads " +
-                                      std::to_string(options_.max_concurrent) + ")");
+    if (Status stop = CallStopReason(context, "while the call waited for a free worker (--threads " +
+                                                  std::to_string(options_.max_concurrent) + ")");
+        !stop.ok())
+      return stop;
   }
   return Status::Ok();
 }
 
-grpc::Status RecognitionServiceImpl::Finish(const char* rpc, Clock::time_point t0, const grpc::Status& status) {
-  const double ms = MsSince(t0);
-  if (metrics_) metrics_->RecordRequest(rpc, status.error_code(), ms / 1000.0);
-  if (status.ok())
-    spdlog::debug("{} OK in {:.1f} ms", rpc, ms);
-  else
-    spdlog::info("{} {} in {:.1f} ms: {}", rpc, GrpcCodeName(status.error_code()), ms, status.error_message());
-  return status;
-}
-
 grpc::Status RecognitionServiceImpl::Recognize(grpc::ServerContext* context, const v1::RecognizeRequest* request,
                                                v1::RecognizeResponse* response) {
-  const auto t0 = Clock::now();
-  if (metrics_) metrics_->AddInFlight(1);
-  struct Done {
-    Metrics* m;
-    ~Done() {
-      if (m) m->AddInFlight(-1);
-    }
-  } done{metrics_};
-  try {
+  return ServeRpc("Recognize", metrics_, [&](RpcScope& rpc) -> Status {
     const auto db = Database();
-    if (!db) return Finish("Recognize", t0, Unavailable());
+    if (!db) return Unavailable();
     const std::size_t max_pixels = options_.max_message_bytes / 2;  // the smallest encoding: 2 bytes per pixel
 
     // Decode.
@@ -206,26 +180,26 @@ grpc::Status RecognitionServiceImpl::Recognize(grpc::ServerContext* context, con
       default:
         st = InvalidArgument("RecognizeRequest.input is empty: set depth_image or cloud");
     }
-    if (!st.ok()) return Finish("Recognize", t0, ToGrpcStatus(st));
+    if (!st.ok()) return st;
     auto keep = DecodeFilter(request->model_filter(), *db->database);
-    if (!keep.ok()) return Finish("Recognize", t0, ToGrpcStatus(keep.status()));
-    const double decode_ms = MsSince(t0);
+    if (!keep.ok()) return keep.status();
+    const double decode_ms = rpc.elapsed_ms();
 
     // Compute, stopping between stages when the client gives up.
     const auto tq = Clock::now();
     st = AcquireWorker(context);
-    if (!st.ok()) return Finish("Recognize", t0, ToGrpcStatus(st));
+    if (!st.ok()) return st;
     WorkerSlot slot(&workers_);
     const double queue_ms = MsSince(tq);
-    std::optional<Status> stop_reason;
+    Status stop_reason;
     auto result = db->recognizer->Recognize(depth, camera, [&] {
-      stop_reason = StopReason(context);
-      return stop_reason.has_value();
+      stop_reason = CallStopReason(context);
+      return !stop_reason.ok();
     });
     if (!result.ok()) {
-      Status s = result.status();
-      if (s.code() == StatusCode::kCancelled && stop_reason) s = Status(stop_reason->code(), stop_reason->message() + "; " + s.message());
-      return Finish("Recognize", t0, ToGrpcStatus(s));
+      if (result.status().code() == StatusCode::kCancelled && !stop_reason.ok())
+        return Status(stop_reason.code(), stop_reason.message() + "; " + result.status().message());
+      return result.status();
     }
 
     // Encode.
@@ -267,38 +241,35 @@ grpc::Status RecognitionServiceImpl::Recognize(grpc::ServerContext* context, con
     times->set_grouping_ms(t.grouping_ms);
     times->set_icp_ms(t.icp_ms);
     times->set_verification_ms(t.verification_ms);
-    times->set_total_ms(MsSince(t0));
+    times->set_total_ms(rpc.elapsed_ms());
     response->set_database_id(db->id);
     if (metrics_) metrics_->RecordStages(t);
     spdlog::info("Recognize: {} detections, {} clusters, table {} in {:.1f} ms", response->detections_size(),
                  response->clusters_size(), result->table_found ? "found" : "not found", times->total_ms());
-    return Finish("Recognize", t0, grpc::Status::OK);
-  } catch (const std::exception& e) {
-    return Finish("Recognize", t0, grpc::Status(grpc::StatusCode::INTERNAL, std::string("Recognize: ") + e.what()));
-  }
+    return Status::Ok();
+  });
 }
 
 grpc::Status RecognitionServiceImpl::Classify(grpc::ServerContext* context, const v1::ClassifyRequest* request,
                                               v1::ClassifyResponse* response) {
-  const auto t0 = Clock::now();
-  try {
+  return ServeRpc("Classify", metrics_, [&](RpcScope& rpc) -> Status {
     const auto db = Database();
-    if (!db) return Finish("Classify", t0, Unavailable());
-    if (!request->has_cloud()) return Finish("Classify", t0, ToGrpcStatus(InvalidArgument("cloud is missing")));
+    if (!db) return Unavailable();
+    if (!request->has_cloud()) return InvalidArgument("cloud is missing");
     auto points = DecodeObjectCloud(request->cloud());
-    if (!points.ok()) return Finish("Classify", t0, ToGrpcStatus(points.status()));
+    if (!points.ok()) return points.status();
     auto keep = DecodeFilter(request->model_filter(), *db->database);
-    if (!keep.ok()) return Finish("Classify", t0, ToGrpcStatus(keep.status()));
+    if (!keep.ok()) return keep.status();
     const RecognitionDatabase& rdb = *db->database;
     const int n_templates = rdb.tree().num_templates();
     const int top_k = std::min<int>(request->top_k() == 0 ? 10 : static_cast<int>(std::min<std::uint32_t>(request->top_k(), 1u << 30)), n_templates);
     Status st = AcquireWorker(context);
-    if (!st.ok()) return Finish("Classify", t0, ToGrpcStatus(st));
+    if (!st.ok()) return st;
     WorkerSlot slot(&workers_);
     // With a filter, rank everything and keep the best top_k of the kept models.
     auto ranking = db->recognizer->Classify(*points, request->model_filter().empty() ? top_k : n_templates);
-    if (!ranking.ok()) return Finish("Classify", t0, ToGrpcStatus(ranking.status()));
-    if (auto stop = StopReason(context)) return Finish("Classify", t0, ToGrpcStatus(*stop));
+    if (!ranking.ok()) return ranking.status();
+    if (Status stop = CallStopReason(context); !stop.ok()) return stop;
     for (const VpTemplateMatch& m : ranking->ranking) {
       if (response->ranking_size() >= top_k) break;
       if ((*keep)[m.model_index]) SetMatch(rdb, m, response->add_ranking());
@@ -308,18 +279,16 @@ grpc::Status RecognitionServiceImpl::Classify(grpc::ServerContext* context, cons
     response->set_range_noise_m(ranking->range_noise_m);
     SetVector(ranking->centroid_C.cast<double>(), response->mutable_centroid_m());
     response->set_database_id(db->id);
-    response->set_total_ms(MsSince(t0));
-    return Finish("Classify", t0, grpc::Status::OK);
-  } catch (const std::exception& e) {
-    return Finish("Classify", t0, grpc::Status(grpc::StatusCode::INTERNAL, std::string("Classify: ") + e.what()));
-  }
+    response->set_total_ms(rpc.elapsed_ms());
+    return Status::Ok();
+  });
 }
 
 grpc::Status RecognitionServiceImpl::ListModels(grpc::ServerContext*, const v1::ListModelsRequest*,
                                                 v1::ListModelsResponse* response) {
-  const auto t0 = Clock::now();
+  return ServeRpc("ListModels", metrics_, [&](RpcScope&) -> Status {
   const auto db = Database();
-  if (!db) return Finish("ListModels", t0, Unavailable());
+  if (!db) return Unavailable();
   for (const ModelSummary& m : db->models) {
     v1::ModelInfo* out = response->add_models();
     out->set_name(m.name);
@@ -335,7 +304,8 @@ grpc::Status RecognitionServiceImpl::ListModels(grpc::ServerContext*, const v1::
   response->set_view_sphere_radius_m(o.templates.radius_m);
   response->set_descriptor_kind(DescriptorKindName(o.features.kind));
   response->set_num_templates(static_cast<std::uint32_t>(db->database->templates().size()));
-  return Finish("ListModels", t0, grpc::Status::OK);
+  return Status::Ok();
+  });
 }
 
 }  // namespace vantage::server

@@ -46,10 +46,9 @@ class RecognitionServiceImpl final : public v1::RecognitionService::Service {
 
  private:
   std::shared_ptr<const LoadedDatabase> Database() const;
-  grpc::Status Unavailable() const;
+  Status Unavailable() const;
   // Waits for a worker slot until the call's deadline or cancellation.
   Status AcquireWorker(grpc::ServerContext* context);
-  grpc::Status Finish(const char* rpc, std::chrono::steady_clock::time_point t0, const grpc::Status& status);
 
   ServiceOptions options_;
   Metrics* metrics_;

@@ -9,13 +9,8 @@
 // or --in-process: a Recognizer of its own), and the nominal observation
 // model is loaded from --cache-dir or learned in simulation; then SERVING.
 // Server reflection is on. SIGTERM / SIGINT shut down gracefully.
-#include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
-#include <grpcpp/health_check_service_interface.h>
-#include <pthread.h>
-#include <signal.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -28,6 +23,9 @@
 #include "server/database_loader.h"
 #include "server/metrics.h"
 #include "server/server_startup.h"
+#include "server/proto_convert.h"
+#include "server/remote_classifier.h"
+#include "server/server_runner.h"
 #include "server/session_service.h"
 
 namespace {
@@ -55,7 +53,9 @@ struct Flags {
   int obs_samples = 3;
   double pomdp_seconds = 20;
   double session_idle_timeout_s = 600;
+  std::string session_store;  // default: sqlite:<cache dir>/sessions.db, memory: without a cache dir
   int max_sessions = 64;
+  double recognition_check_s = 2;
   int max_message_mb = 64;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::string log_level = "info";
@@ -78,7 +78,7 @@ bool WaitForRecognitionServer(const std::shared_ptr<grpc::Channel>& channel, con
   const auto t0 = std::chrono::steady_clock::now();
   while (!stop) {
     std::string remote_id;
-    const grpc::Status st = CheckRecognitionServer(*stub, db, std::chrono::seconds(5), &remote_id);
+    const Status st = CheckRecognitionServer(*stub, db, std::chrono::seconds(5), &remote_id);
     if (st.ok()) {
       if (remote_id != db.id)
         spdlog::warn(
@@ -88,14 +88,13 @@ bool WaitForRecognitionServer(const std::shared_ptr<grpc::Channel>& channel, con
       spdlog::info("the recognition server at {} serves the same models ({:.1f} s)", address, SecondsSince(t0));
       return true;
     }
-    const bool mismatch = st.error_code() == grpc::StatusCode::FAILED_PRECONDITION;
-    const std::string what = (mismatch ? "" : "waiting for the recognition server at " + address + ": ") +
-                             std::string(GrpcCodeName(st.error_code())) + ": " + st.error_message();
-    service.SetLoadingState(mismatch ? "not serving: " + st.error_message() : what);
+    const bool mismatch = st.code() == StatusCode::kFailedPrecondition;
+    const std::string what = (mismatch ? "" : "waiting for the recognition server at " + address + ": ") + st.ToString();
+    service.SetLoadingState(mismatch ? "not serving: " + st.message() : what);
     const auto now = std::chrono::steady_clock::now();
     if (what != last || now - last_log > std::chrono::seconds(mismatch ? 60 : 15)) {
       if (mismatch)
-        spdlog::error("refusing to serve: {} (recognition server at {})", st.error_message(), address);
+        spdlog::error("refusing to serve: {} (recognition server at {})", st.message(), address);
       else
         spdlog::info("{}", what);
       last = what;
@@ -106,7 +105,35 @@ bool WaitForRecognitionServer(const std::shared_ptr<grpc::Channel>& channel, con
   return false;
 }
 
+// While the server runs: the recognition server's health, checked every
+// `period`; "vantage.v1.SessionService" is NOT_SERVING while it is down (no
+// Observe can succeed) and SERVING again once it answers; "" stays SERVING
+// (the process is alive and its sessions can be read).
+void MonitorRecognitionServer(const std::shared_ptr<grpc::Channel>& channel, const std::string& address,
+                              const LoadedDatabase& db, ServerControl& control, std::chrono::milliseconds period) {
+  auto stub = v1::RecognitionService::NewStub(channel);
+  bool serving = true;
+  while (!control.stopping()) {
+    for (auto slept = std::chrono::milliseconds(0); slept < period && !control.stopping();
+         slept += std::chrono::milliseconds(50))
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (control.stopping()) break;
+    std::string remote_id;
+    const Status st = CheckRecognitionServer(*stub, db, std::chrono::seconds(2), &remote_id);
+    if (st.ok() != serving) {
+      serving = st.ok();
+      control.SetServing(kServiceName, serving);
+      if (serving)
+        spdlog::info("the recognition server at {} answers again: {} SERVING", address, kServiceName);
+      else
+        spdlog::error("the recognition server at {} does not answer ({}): {} NOT_SERVING until it does", address,
+                      st.ToString(), kServiceName);
+    }
+  }
+}
+
 int Run(const Flags& flags) {
+  BlockServerSignals();  // before any thread starts: signals go to RunServer's sigwait
   spdlog::set_level(spdlog::level::from_str(flags.log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [vantage-session] %v");
 
@@ -124,9 +151,9 @@ int Run(const Flags& flags) {
   }
   SessionServiceOptions so;
   so.max_message_bytes = static_cast<std::size_t>(flags.max_message_mb) << 20;
-  so.max_sessions = flags.max_sessions;
-  so.idle_timeout_s = flags.session_idle_timeout_s;
-  so.pomdp_seconds = flags.pomdp_seconds;
+  so.registry.max_sessions = flags.max_sessions;
+  so.registry.idle_timeout_s = flags.session_idle_timeout_s;
+  so.planning.solve_seconds = flags.pomdp_seconds;
   so.cache_dir = flags.cache_dir;
   if (Status st = so.Validate(); !st.ok()) {
     spdlog::error("{}", st.message());
@@ -147,67 +174,40 @@ int Run(const Flags& flags) {
     spdlog::error("bad observation model options (--obs-views, --obs-samples): {}", st.message());
     return 2;
   }
-
-  // Signals go to sigwait below, not to whichever thread runs: block them
-  // before any thread is created (threads inherit the mask).
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGUSR1);  // sent by the loader when it cannot load
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const std::string store_spec = !flags.session_store.empty() ? flags.session_store
+                                 : flags.cache_dir.empty()    ? std::string("memory:")
+                                                              : "sqlite:" + flags.cache_dir + "/sessions.db";
+  std::string notice;
+  auto store = OpenSessionStore(store_spec, &notice);
+  if (!store.ok()) {
+    spdlog::error("--session-store: {}", store.status().message());
+    return 2;
+  }
+  if (!notice.empty()) spdlog::error("{}", notice);
+  spdlog::info("sessions are kept in {}", (*store)->Describe());
 
   SessionMetrics metrics;
-  int metrics_port = 0;
-  if (!flags.metrics_listen.empty()) {
-    if (Status st = metrics.Serve(flags.metrics_listen); !st.ok()) {
-      spdlog::error("{}", st.message());
-      return 1;
-    }
-    metrics_port = metrics.port();
-    spdlog::info("metrics on http://{}/metrics", WithPort(flags.metrics_listen, metrics_port));
-  }
-
-  SessionServiceImpl service(so, &metrics);
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int grpc_port = 0;
-  builder.AddListeningPort(flags.listen, grpc::InsecureServerCredentials(), &grpc_port);
-  builder.SetMaxReceiveMessageSize(static_cast<int>(so.max_message_bytes));
-  builder.RegisterService(&service);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (!server || grpc_port == 0) {
-    spdlog::error("--listen: cannot listen on '{}'", flags.listen);
-    return 1;
-  }
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  health->SetServingStatus(false);
-  health->SetServingStatus(kServiceName, false);
-  const std::string address = WithPort(flags.listen, grpc_port);
-  spdlog::info(
-      "listening on {} (health NOT_SERVING until the observation model is ready; recognition: {}; max {} "
-      "sessions, idle timeout {} s)",
-      address, flags.in_process ? std::string("in process") : flags.recognition, flags.max_sessions,
-      flags.session_idle_timeout_s);
-  if (!flags.port_file.empty() && !WritePortFile(flags.port_file, address, grpc_port, metrics_port))
-    spdlog::warn("--port-file: cannot write '{}'", flags.port_file);
-
-  // The database, the recognition server check and the observation model, on a background thread.
-  std::atomic<bool> loader_done{false}, stopping{false};
-  std::atomic<int> load_failed{0};
-  std::thread loader([&] {
+  SessionServiceImpl service(so, &metrics, std::move(store).value());
+  ServerSpec spec;
+  spec.name = "vantage-session";
+  spec.listen = flags.listen;
+  spec.metrics_listen = flags.metrics_listen;
+  spec.port_file = flags.port_file;
+  spec.shutdown_grace_s = flags.shutdown_grace_s;
+  spec.max_message_bytes = so.max_message_bytes;
+  spec.health_services = {kServiceName};
+  spec.listening_note = "recognition: " + (flags.in_process ? std::string("in process") : flags.recognition) +
+                        "; max " + std::to_string(flags.max_sessions) + " sessions, idle timeout " +
+                        Num(flags.session_idle_timeout_s) + " s";
+  spec.metrics = &metrics;
+  spec.service = &service;
+  std::shared_ptr<grpc::Channel> channel;
+  spec.load = [&](ServerControl& control) -> Status {
     const auto t0 = std::chrono::steady_clock::now();
-    auto fail = [&](const std::string& message) {
-      spdlog::error("{}", message);
-      service.SetLoadingState("not serving: " + message);
-      load_failed = 1;
-      loader_done = true;
-      kill(getpid(), SIGUSR1);
-    };
     LoadProgress progress;
     auto loaded = LoadOrTrainDatabase(source, &progress);
-    if (!loaded.ok()) return fail("cannot load the recognition database: " + loaded.status().ToString());
+    if (!loaded.ok())
+      return Status(loaded.status().code(), "cannot load the recognition database: " + loaded.status().message());
     const std::shared_ptr<const LoadedDatabase> db = *loaded;
     spdlog::info("recognition database {}: {} models, {} templates, from {}", db->id, db->models.size(),
                  db->database->templates().size(), db->origin);
@@ -215,16 +215,26 @@ int Run(const Flags& flags) {
     auto backend = std::make_shared<SessionBackend>();
     backend->db = db;
     if (flags.in_process) {
-      backend->classifier = MakeInProcessClassifier(db);
+      backend->classifier = MakeRecognizerClassifier(std::shared_ptr<const Recognizer>(db, db->recognizer.get()));
     } else {
       grpc::ChannelArguments args;
       args.SetMaxSendMessageSize(-1);
-      auto channel = grpc::CreateCustomChannel(flags.recognition, grpc::InsecureChannelCredentials(), args);
+      // Reconnect within seconds once a restarted recognition server listens
+      // again (gRPC's default backoff grows to two minutes).
+      args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 250);
+      args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 250);
+      args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
+      channel = grpc::CreateCustomChannel(flags.recognition, grpc::InsecureChannelCredentials(), args);
       service.SetLoadingState("waiting for the recognition server at " + flags.recognition);
-      if (!WaitForRecognitionServer(channel, flags.recognition, *db, service, stopping)) {
-        loader_done = true;
-        return;
-      }
+      std::atomic<bool> stop{false};
+      std::thread watch([&] {
+        while (!stop && !control.stopping()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        stop = true;
+      });
+      const bool up = WaitForRecognitionServer(channel, flags.recognition, *db, service, stop);
+      stop = true;
+      watch.join();
+      if (!up) return Status::Ok();  // stopping
       backend->classifier = MakeRemoteClassifier(channel, flags.recognition, db);
     }
 
@@ -246,45 +256,23 @@ int Run(const Flags& flags) {
           spdlog::info("observation model: {}% ({}/{} jobs, {:.1f} s)", 10 * decile, done, total, SecondsSince(t_obs));
         },
         &from_cache);
-    if (!nominal.ok()) return fail("cannot build the observation model: " + nominal.status().ToString());
+    if (!nominal.ok())
+      return Status(nominal.status().code(), "cannot build the observation model: " + nominal.status().message());
     backend->nominal = *nominal;
     spdlog::info("observation model {} {} in {:.1f} s", (*nominal)->key(),
                  from_cache ? "loaded from the cache" : "built", SecondsSince(t_obs));
     const std::string classifier = backend->classifier->Describe();
-    if (Status st = service.SetBackend(std::move(backend)); !st.ok()) return fail(st.ToString());
+    VANTAGE_RETURN_IF_ERROR(service.SetBackend(std::move(backend)));
     metrics.SetModel(true, SecondsSince(t0));
-    health->SetServingStatus(kServiceName, true);
-    health->SetServingStatus(true);
     spdlog::info("SERVING: {} models, classifier {}, in {:.1f} s", db->models.size(), classifier, SecondsSince(t0));
-    loader_done = true;
-  });
-
-  int sig = 0;
-  sigwait(&signals, &sig);
-  stopping = true;
-  const int exit_code = load_failed ? 1 : 0;
-  spdlog::info("{}; shutting down (grace {:.1f} s)", sig == SIGUSR1 ? "cannot serve" : strsignal(sig),
-               flags.shutdown_grace_s);
-  health->SetServingStatus(false);
-  health->SetServingStatus(kServiceName, false);
-  server->Shutdown(std::chrono::system_clock::now() +
-                   std::chrono::milliseconds(static_cast<long>(flags.shutdown_grace_s * 1000)));
-  server->Wait();
-  if (!flags.port_file.empty()) {
-    std::error_code ec;
-    std::filesystem::remove(flags.port_file, ec);
-  }
-  // Training and the observation model build cannot be interrupted; their result is not needed any more.
-  for (int i = 0; i < 20 && !loader_done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  if (!loader_done) {
-    spdlog::info("stopped while loading; exiting without waiting for it");
-    spdlog::shutdown();
-    std::fflush(nullptr);
-    std::_Exit(exit_code);
-  }
-  loader.join();
-  spdlog::info("stopped");
-  return exit_code;
+    if (channel)
+      control.RunInBackground([&, db] {
+        MonitorRecognitionServer(channel, flags.recognition, *db, control,
+                                 std::chrono::milliseconds(static_cast<long>(flags.recognition_check_s * 1000)));
+      });
+    return Status::Ok();
+  };
+  return RunServer(spec);
 }
 
 }  // namespace
@@ -327,7 +315,14 @@ int main(int argc, char** argv) {
   app.add_option("--session-idle-timeout-s", f.session_idle_timeout_s,
                  "A session without a call for this many seconds is closed")
       ->capture_default_str();
-  app.add_option("--max-sessions", f.max_sessions, "Sessions open at once (CreateSession is RESOURCE_EXHAUSTED beyond)")
+  app.add_option("--max-sessions", f.max_sessions,
+                 "Sessions open at once, counted in the store (CreateSession is RESOURCE_EXHAUSTED beyond)")
+      ->capture_default_str();
+  app.add_option("--session-store", f.session_store,
+                 "Where sessions are kept: sqlite:PATH (survives restarts and crashes) or memory: (default: "
+                 "sqlite:<cache dir>/sessions.db; memory: when there is no cache dir)");
+  app.add_option("--recognition-check-s", f.recognition_check_s,
+                 "How often the recognition server's health is checked once serving, seconds")
       ->capture_default_str();
   app.add_option("--threads", f.threads, "Training and observation-model threads")->capture_default_str();
   AddServingOptions(app, &f.max_message_mb, &f.log_level, &f.shutdown_grace_s, &f.port_file);

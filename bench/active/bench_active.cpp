@@ -27,6 +27,7 @@
 #include "active_setup.h"
 #include "bench_util.h"
 #include "core/active/active_pomdp.h"
+#include "core/active/detector_sensor.h"
 #include "core/active/observation_model.h"
 #include "core/active/policies.h"
 #include "core/common/random.h"
@@ -122,7 +123,7 @@ std::vector<SimScene> MakeScenes(const ObjectDatabase& objects, const Hypothesis
 
 // The detector's output at every planning viewpoint of every scene.
 std::vector<std::vector<ViewObservation>> ObserveScenes(const std::vector<SimScene>& scenes,
-                                                        const ObjectDatabase& objects, const Recognizer& recognizer,
+                                                        const ObjectDatabase& objects, const TemplateClassifier& classifier,
                                                         const ObservationModel& model, const NoiseOptions& noise,
                                                         int threads, std::uint64_t seed) {
   const int n_views = model.views().size();
@@ -134,7 +135,7 @@ std::vector<std::vector<ViewObservation>> ObserveScenes(const std::vector<SimSce
   std::atomic<int> next{0}, done{0};
   std::mutex mutex;
   auto progress = PercentPrinter("observing scenes");
-  const int min_features = model.nominal().options().min_features;
+  const SensorOptions sensor = model.nominal().options().sensor();
   auto worker = [&] {
     for (int job; (job = next.fetch_add(1)) < total;) {
       const int si = job / n_views, x = job % n_views;
@@ -142,24 +143,11 @@ std::vector<std::vector<ViewObservation>> ObserveScenes(const std::vector<SimSce
       const Pose3 X_WC = model.views().CameraPose(x, s.centre_W, 1.0);
       RenderOptions ro;
       auto r = OrDie(renderers[si]->Render(camera, X_WC, ro, noise, DeriveSeed(seed, job)), "render");
-      const std::uint16_t label = Scene::LabelOfObject(s.target);
-      std::vector<std::uint8_t> mask(r.labels.labels.size(), 0);
-      std::vector<Eigen::Vector3f> points;
-      for (int v = 0; v < camera.height_px; ++v)
-        for (int u = 0; u < camera.width_px; ++u) {
-          const size_t i = static_cast<size_t>(v) * camera.width_px + u;
-          if (r.labels.labels[i] != label || !(r.depth.depth_m[i] > 0)) continue;
-          mask[i] = 1;
-          points.push_back((camera.RayDirection(u, v) * r.depth.depth_m[i]).cast<float>());
-        }
+      const LabelledObject target = PixelsOfLabel(r.depth, r.labels, camera, Scene::LabelOfObject(s.target));
+      const DetectorReading reading = OrDie(SenseObject(r.depth, target.mask, target.points_C, sensor, classifier), "detector");
       ViewObservation obs;
-      obs.psi = DetectOcclusionState(r.depth, mask, model.nominal().options().occlusion);
-      obs.z = model.space().no_detection();
-      if (obs.psi != kFullyOccluded) {
-        auto c = OrDie(recognizer.Classify(points, 1), "classify");
-        if (c.num_features >= min_features && !c.ranking.empty())
-          obs.z = model.space().FromTemplate(c.ranking[0].template_index);
-      }
+      obs.psi = reading.psi;
+      obs.z = model.space().FromTemplate(reading.top_template);
       out[si][x] = obs;
       const int d = ++done;
       std::lock_guard lock(mutex);
@@ -270,10 +258,11 @@ int main(int argc, char** argv) {
         setup, OrDie(HypothesisSet::Create({{"handlebottle", YawHypotheses(6)}}), "hypotheses"));
     RecognizerOptions ro;
     ro.num_threads = 1;  // scenes are observed in parallel instead
-    const auto recognizer = OrDie(Recognizer::Create(db, objects, ro), "recognizer");
+    const auto classifier =
+        MakeRecognizerClassifier(std::shared_ptr<const Recognizer>(OrDie(Recognizer::Create(db, objects, ro), "recognizer")));
     const double t_scenes = bench::NowSeconds();
     const auto scenes = MakeScenes(objects, model.hypotheses(), per_hypothesis, seed);
-    const auto observed = ObserveScenes(scenes, objects, *recognizer, model, ObservationModelOptions::DefaultSensorNoise(),
+    const auto observed = ObserveScenes(scenes, objects, *classifier, model, ObservationModelOptions::DefaultSensorNoise(),
                                         threads, seed);
     std::printf("%zu scenes observed from %d viewpoints in %.1f s\n", scenes.size(), model.views().size(),
                 bench::NowSeconds() - t_scenes);

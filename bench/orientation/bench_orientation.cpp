@@ -27,6 +27,7 @@
 #include "core/active/policies.h"
 #include "core/recognition/icp.h"
 #include "core/recognition/point_index.h"
+#include "core/active/detector_sensor.h"
 #include "core/recognition/recognizer.h"
 #include "core/recognition/segmentation.h"
 #include "core/recognition/templates.h"
@@ -103,7 +104,9 @@ int main(int argc, char** argv) {
   const auto policy = MakeNonMyopicPolicy(model, pomdp);
   RecognizerOptions ro;
   ro.num_threads = 1;
-  const auto recognizer = OrDie(Recognizer::Create(setup.db, setup.objects, ro), "recognizer");
+  const auto classifier = MakeRecognizerClassifier(
+      std::shared_ptr<const Recognizer>(OrDie(Recognizer::Create(setup.db, setup.objects, ro), "recognizer")));
+  const SensorOptions sensor = model.nominal().options().sensor();
   const int m_watercan = setup.db->ModelIndex("watercan");
   const ModelRecord& record = setup.db->models()[m_watercan];
   const PointIndex model_index(record.samples_O.points_m);
@@ -133,25 +136,14 @@ int main(int argc, char** argv) {
         const Pose3 X_WC = model.views().CameraPose(x, centre_W, 1.0);
         VANTAGE_ASSIGN_OR_RETURN(RenderOutput r,
                                  renderer->Render(camera, X_WC, {}, noise, DeriveSeed(seed, job * 64 + x)));
-        std::vector<std::uint8_t> mask(r.labels.labels.size(), 0);
-        std::vector<Eigen::Vector3f> points;
-        for (int v = 0; v < camera.height_px; ++v)
-          for (int u = 0; u < camera.width_px; ++u) {
-            const size_t i = static_cast<size_t>(v) * camera.width_px + u;
-            if (r.labels.labels[i] != Scene::LabelOfObject(0) || !(r.depth.depth_m[i] > 0)) continue;
-            mask[i] = 1;
-            const Eigen::Vector3f p_C = (camera.RayDirection(u, v) * r.depth.depth_m[i]).cast<float>();
-            points.push_back(p_C);
-            if (i % 4 == 0) surface_W.push_back((X_WC * p_C.cast<double>()).cast<float>());
-          }
+        const LabelledObject can = PixelsOfLabel(r.depth, r.labels, camera, Scene::LabelOfObject(0));
+        for (size_t k = 0; k < can.points_C.size(); ++k)
+          if (can.pixels[k] % 4 == 0) surface_W.push_back((X_WC * can.points_C[k].cast<double>()).cast<float>());
+        VANTAGE_ASSIGN_OR_RETURN(const DetectorReading reading,
+                                 SenseObject(r.depth, can.mask, can.points_C, sensor, *classifier));
         Measurement m;
-        m.psi = DetectOcclusionState(r.depth, mask, model.nominal().options().occlusion);
-        m.z = model.space().no_detection();
-        if (m.psi != kFullyOccluded) {
-          VANTAGE_ASSIGN_OR_RETURN(ClusterRanking c, recognizer->Classify(points, 1));
-          if (c.num_features >= model.nominal().options().min_features && !c.ranking.empty())
-            m.z = model.space().FromTemplate(c.ranking[0].template_index);
-        }
+        m.psi = reading.psi;
+        m.z = model.space().FromTemplate(reading.top_template);
         m.likelihood = model.Likelihoods(m.z, model.views().direction_W(x), X_WC.linear(), m.psi);
         return m;
       };

@@ -92,6 +92,18 @@ PomdpBelief ActiveBelief(int view, const Belief& belief) {
   return b;
 }
 
+Status ActivePlanningOptions::Validate() const {
+  VANTAGE_RETURN_IF_ERROR(views.Validate());
+  VANTAGE_RETURN_IF_ERROR(pomdp.Validate());
+  if (!(solve_seconds > 0) || !std::isfinite(solve_seconds))
+    return InvalidArgument("planning.solve_seconds must be > 0 (got " + std::to_string(solve_seconds) + ")");
+  return Status::Ok();
+}
+
+Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePlanningOptions& planning) {
+  return SolveActivePomdp(model, planning.pomdp, planning.solve_seconds, planning.solve_seed);
+}
+
 Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options,
                                            double seconds, std::uint64_t seed) {
   VANTAGE_ASSIGN_OR_RETURN(PomdpModel pomdp, BuildActivePomdp(model, options));

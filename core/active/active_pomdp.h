@@ -25,9 +25,11 @@
 #include <string>
 
 #include "core/active/observation_model.h"
+#include "core/active/planning_views.h"
 #include "core/active/policies.h"
 #include "core/active/pomdp.h"
 #include "core/active/pomdp_solver.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -37,6 +39,16 @@ struct ActivePomdpOptions {
   double min_root_probability = 1e-4;  // first observations rarer than this are not roots
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h).
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, ActivePomdpOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.discount);
+  io(o.revisit_penalty);
+  io(o.min_root_probability);
+}
+VANTAGE_FIELDS_COUNTED(ActivePomdpOptions, 24);
 
 Result<PomdpModel> BuildActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options = {});
 
@@ -50,9 +62,32 @@ struct ActivePomdpPolicy {
   double solve_seconds = 0;
 };
 
+// Everything that decides a non-myopic policy besides the observation model,
+// from a server's flags (or a bench's) to the solver in one piece; a policy
+// cache keys on these fields.
+struct ActivePlanningOptions {
+  PlanningViewOptions views;         // the 42 planning viewpoints of sec. 5.7.1
+  ActivePomdpOptions pomdp;
+  double solve_seconds = 20;         // wall-clock budget of a solve
+  std::uint64_t solve_seed = 0;
+  Status Validate() const;
+};
+
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, ActivePlanningOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.views);
+  io(o.pomdp);
+  io(o.solve_seconds);
+  io(o.solve_seed);
+}
+VANTAGE_FIELDS_COUNTED(ActivePlanningOptions, 72);
+
 // Builds and solves the POMDP (anytime: `seconds` of wall clock at most).
 Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options,
                                            double seconds, std::uint64_t seed = 0);
+// The same with the budget and seed of `planning` (its views must be the model's).
+Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePlanningOptions& planning);
 
 // Policies beside the database: APPL .policy XML of the alpha vectors.
 Status SaveActivePolicy(const ActivePomdpPolicy& policy, const std::string& path);

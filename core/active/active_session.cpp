@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+
+#include "core/common/binary_io.h"
 
 namespace vantage {
 
@@ -71,21 +74,8 @@ int ActiveSession::Associate(const ClusterObservation& c, const std::set<std::pa
   return best;
 }
 
-Status ActiveSession::Observe(const Pose3& X_WC, const std::vector<ClusterObservation>& clusters) {
-  if (!IsValidPose(X_WC)) return InvalidArgument("observe: the camera pose X_WC is not a finite rigid transform");
-  for (size_t i = 0; i < clusters.size(); ++i) {
-    const auto& c = clusters[i];
-    const std::string at = "observe: clusters[" + std::to_string(i) + "]";
-    if (!c.centroid_W.allFinite()) return InvalidArgument(at + ".centroid_W is not finite");
-    if (c.psi < 0 || c.psi >= kNumOcclusionStates) return InvalidArgument(at + ".psi is not an occlusion state");
-    for (const Vec3& p : c.footprint_W)
-      if (!p.allFinite()) return InvalidArgument(at + ".footprint_W has a non-finite point");
-    if (c.top_template < -1 || c.top_template >= model_->space().num_templates())
-      return InvalidArgument(at + ".top_template " + std::to_string(c.top_template) + " is not a template of the database (" +
-                             std::to_string(model_->space().num_templates()) + ")");
-  }
-  // Work on copies; commit only when every update succeeded.
-  std::vector<TrackedObject> objects = objects_;
+Status ActiveSession::ApplyClusters(const Pose3& X_WC, const std::vector<ClusterObservation>& clusters,
+                                    std::vector<TrackedObject>& objects) const {
   const int n_views = model_->views().size();
   const Vec3 eye_W = X_WC.translation();
   for (const auto& c : clusters) {
@@ -120,10 +110,53 @@ Status ActiveSession::Observe(const Pose3& X_WC, const std::vector<ClusterObserv
     obj->radius_m = std::clamp(distance, options_.min_radius_m, options_.max_radius_m);
     ++obj->measurements;
   }
-  objects_ = std::move(objects);
-  if (num_observations_ == 0) first_camera_W_ = eye_W;
-  ++num_observations_;
   return Status::Ok();
+}
+
+Result<ObserveOutcome> ActiveSession::Observe(const Pose3& X_WC, const PinholeCamera& camera,
+                                              const std::vector<ClusterObservation>& clusters) {
+  if (!IsValidPose(X_WC)) return InvalidArgument("observe: the camera pose X_WC is not a finite rigid transform");
+  VANTAGE_RETURN_IF_ERROR(camera.Validate());
+  for (size_t i = 0; i < clusters.size(); ++i) {
+    const auto& c = clusters[i];
+    const std::string at = "observe: clusters[" + std::to_string(i) + "]";
+    if (!c.centroid_W.allFinite()) return InvalidArgument(at + ".centroid_W is not finite");
+    if (c.psi < 0 || c.psi >= kNumOcclusionStates) return InvalidArgument(at + ".psi is not an occlusion state");
+    for (const Vec3& p : c.footprint_W)
+      if (!p.allFinite()) return InvalidArgument(at + ".footprint_W has a non-finite point");
+    if (c.top_template < -1 || c.top_template >= model_->space().num_templates())
+      return InvalidArgument(at + ".top_template " + std::to_string(c.top_template) +
+                             " is not a template of the database (" + std::to_string(model_->space().num_templates()) +
+                             ")");
+  }
+  // Work on copies; commit only when every update succeeded.
+  std::vector<TrackedObject> objects = objects_;
+  VANTAGE_RETURN_IF_ERROR(ApplyClusters(X_WC, clusters, objects));
+  ObserveOutcome out;
+  // The unseen-object rule (see the header).
+  if (const TrackedObject* was = Find(current_)) {
+    const auto now = std::find_if(objects.begin(), objects.end(), [&](const TrackedObject& o) { return o.id == was->id; });
+    const Vec3 p_C = X_WC.inverse() * now->centroid_W;
+    const auto uv = camera.Project(p_C);
+    const bool in_view = p_C.z() > 0 && uv && uv->x() >= 0 && uv->y() >= 0 && uv->x() <= camera.width_px - 1 &&
+                         uv->y() <= camera.height_px - 1;
+    if (!now->decided && now->measurements == was->measurements && in_view) {
+      ClusterObservation unseen;
+      unseen.centroid_W = now->centroid_W;
+      unseen.top_template = -1;
+      unseen.psi = kFullyOccluded;
+      VANTAGE_RETURN_IF_ERROR(ApplyClusters(X_WC, {unseen}, objects));
+      out.unseen_object_id = was->id;
+    }
+  }
+  for (const auto& o : objects) {
+    const TrackedObject* old = Find(o.id);
+    if (!old || old->measurements != o.measurements) out.updated_ids.push_back(o.id);
+  }
+  objects_ = std::move(objects);
+  if (num_observations_ == 0) X_WC_first_ = X_WC;
+  ++num_observations_;
+  return out;
 }
 
 Result<NextView> ActiveSession::NextBestView() {
@@ -158,14 +191,24 @@ Result<NextView> ActiveSession::NextBestView() {
     out.X_WC = model_->views().CameraPose(a.view, obj.centroid_W, obj.radius_m);
     return out;
   }
-  // Line 22–25: no undecided object; look at the rest of the table.
-  if (explored_ < options_.explore_views && !objects_.empty()) {
+  // Line 22–25: no undecided object; look at the rest of the table: around
+  // the objects seen, or where the first camera looked when it saw none.
+  if (explored_ < options_.explore_views) {
+    const Vec3 eye0 = X_WC_first_.translation();
     Vec3 centre = Vec3::Zero();
-    for (const auto& o : objects_) centre += o.centroid_W;
-    centre /= static_cast<double>(objects_.size());
-    const Vec3 d0 = first_camera_W_ - centre;
+    if (!objects_.empty()) {
+      for (const auto& o : objects_) centre += o.centroid_W;
+      centre /= static_cast<double>(objects_.size());
+    } else {
+      // The first camera's optical axis (+z) meets the table plane z = 0 ahead
+      // of it, or, looking up or level, the point default_radius_m ahead.
+      const Vec3 axis = X_WC_first_.linear().col(2);
+      const double t = axis.z() < -1e-3 ? -eye0.z() / axis.z() : options_.default_radius_m;
+      centre = eye0 + std::min(t, options_.max_radius_m) * axis;
+    }
+    const Vec3 d0 = eye0 - centre;
     const double azimuth0 = std::atan2(d0.y(), d0.x());
-    const double distance = std::clamp(Vec3(d0.x(), d0.y(), d0.z()).norm(), options_.min_radius_m, options_.max_radius_m);
+    const double distance = std::clamp(d0.norm(), options_.min_radius_m, options_.max_radius_m);
     const double az = azimuth0 + 2 * 3.141592653589793 * (explored_ + 1) / (options_.explore_views + 1);
     const double el = options_.explore_elevation_rad;
     const Vec3 eye = centre + distance * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
@@ -178,20 +221,94 @@ Result<NextView> ActiveSession::NextBestView() {
   return out;
 }
 
-std::vector<std::uint8_t> ClusterMask(const std::vector<Eigen::Vector3f>& points_C, const PinholeCamera& camera,
-                                      int splat_px) {
-  std::vector<std::uint8_t> mask(static_cast<size_t>(camera.pixel_count()), 0);
-  for (const auto& p : points_C) {
-    const auto uv = camera.Project(p.cast<double>());
-    if (!uv) continue;
-    const int u0 = static_cast<int>(std::floor((*uv).x())), v0 = static_cast<int>(std::floor((*uv).y()));
-    for (int dv = -splat_px; dv <= splat_px; ++dv)
-      for (int du = -splat_px; du <= splat_px; ++du) {
-        const int u = u0 + du, v = v0 + dv;
-        if (u >= 0 && v >= 0 && u < camera.width_px && v < camera.height_px) mask[v * camera.width_px + u] = 1;
-      }
+namespace {
+constexpr const char* kSnapshotMagic = "vantage-active-session";
+constexpr std::int32_t kSnapshotVersion = 1;
+}  // namespace
+
+std::string ActiveSession::Snapshot() const {
+  std::ostringstream out(std::ios::binary);
+  BinaryWriter w(out);
+  w.String(kSnapshotMagic);
+  w.Pod(kSnapshotVersion);
+  w.Pod<std::uint64_t>(objects_.size());
+  for (const auto& o : objects_) {
+    w.Pod<std::int32_t>(o.id);
+    w.Pod(o.centroid_W);
+    w.Vector(o.belief);
+    std::vector<std::uint8_t> visited(o.visited.begin(), o.visited.end());
+    w.Vector(visited);
+    w.Pod<std::int32_t>(o.measurements);
+    w.Pod<std::uint8_t>(o.decided);
+    w.Pod<std::int32_t>(o.decision);
+    w.Pod(o.decision_probability);
+    w.Pod<std::int32_t>(o.last_view);
+    w.Pod(o.radius_m);
+    std::vector<std::int32_t> cells;
+    for (const auto& [x, y] : o.cells) cells.insert(cells.end(), {x, y});
+    w.Vector(cells);
   }
-  return mask;
+  w.Pod<std::int32_t>(current_);
+  w.Pod<std::int32_t>(num_observations_);
+  w.Pod<std::int32_t>(explored_);
+  w.Pod(X_WC_first_.matrix());
+  std::ostringstream engine;
+  engine << rng_;
+  w.String(engine.str());
+  return out.str();
+}
+
+Status ActiveSession::Restore(const std::string& bytes) {
+  std::istringstream in(bytes, std::ios::binary);
+  BinaryReader r(in, 1u << 24);
+  const auto bad = [](const std::string& why) { return DataLoss("active session snapshot: " + why); };
+  if (r.String() != kSnapshotMagic) return bad("not an active session snapshot");
+  if (const auto v = r.Pod<std::int32_t>(); v != kSnapshotVersion)
+    return bad("format version " + std::to_string(v) + ", this build reads " + std::to_string(kSnapshotVersion));
+  const int n_hyp = model_->hypotheses().size(), n_views = model_->views().size();
+  const auto n_objects = r.Pod<std::uint64_t>();
+  if (!r.ok() || n_objects > 100000) return bad("truncated or corrupt");
+  std::vector<TrackedObject> objects(n_objects);
+  for (auto& o : objects) {
+    o.id = r.Pod<std::int32_t>();
+    o.centroid_W = r.Pod<Vec3>();
+    o.belief = r.Vector<double>();
+    const auto visited = r.Vector<std::uint8_t>();
+    o.visited.assign(visited.begin(), visited.end());
+    o.measurements = r.Pod<std::int32_t>();
+    o.decided = r.Pod<std::uint8_t>() != 0;
+    o.decision = r.Pod<std::int32_t>();
+    o.decision_probability = r.Pod<double>();
+    o.last_view = r.Pod<std::int32_t>();
+    o.radius_m = r.Pod<double>();
+    const auto cells = r.Vector<std::int32_t>();
+    if (!r.ok()) return bad("truncated or corrupt");
+    if (cells.size() % 2) return bad("an odd number of cell coordinates");
+    for (size_t i = 0; i < cells.size(); i += 2) o.cells.insert({cells[i], cells[i + 1]});
+    if (static_cast<int>(o.belief.size()) != n_hyp || static_cast<int>(o.visited.size()) != n_views)
+      return bad("object " + std::to_string(o.id) + " has " + std::to_string(o.belief.size()) + " hypotheses and " +
+                 std::to_string(o.visited.size()) + " views; the session's model has " + std::to_string(n_hyp) +
+                 " and " + std::to_string(n_views));
+    if (o.decision < -1 || o.decision >= n_hyp || o.last_view < -1 || o.last_view >= n_views)
+      return bad("object " + std::to_string(o.id) + " has a decision or view out of range");
+  }
+  const int current = r.Pod<std::int32_t>();
+  const int num_observations = r.Pod<std::int32_t>();
+  const int explored = r.Pod<std::int32_t>();
+  const Eigen::Matrix4d first = r.Pod<Eigen::Matrix4d>();
+  const std::string engine_text = r.String();
+  if (!r.ok()) return bad("truncated or corrupt");
+  RandomEngine engine;
+  std::istringstream engine_in(engine_text);
+  engine_in >> engine;
+  if (engine_in.fail()) return bad("the random engine's state does not parse");
+  objects_ = std::move(objects);
+  current_ = current;
+  num_observations_ = num_observations;
+  explored_ = explored;
+  X_WC_first_.matrix() = first;
+  rng_ = engine;
+  return Status::Ok();
 }
 
 }  // namespace vantage

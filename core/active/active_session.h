@@ -17,8 +17,10 @@
 // priority queue orders undecided objects by their probability of being of
 // interest (line 15). NextBestView pops the most likely object and asks the
 // policy for its next viewpoint or a decision (lines 18–31); when no object is
-// left it proposes views of unexplored parts of the table (line 25), and then
-// reports that the scene is done.
+// left it proposes views of unexplored parts of the table (line 25) — around
+// the objects seen, or, when none was seen, around the point where the first
+// camera's axis meets the table plane — and then reports that the scene is
+// done.
 
 #include <optional>
 #include <set>
@@ -26,6 +28,7 @@
 #include <vector>
 
 #include "core/active/belief.h"
+#include "core/active/detector_sensor.h"
 #include "core/active/observation_model.h"
 #include "core/active/policies.h"
 #include "core/common/random.h"
@@ -70,6 +73,11 @@ struct TrackedObject {
   std::set<std::pair<int, int>> cells;  // occupancy grid cells covered so far
 };
 
+struct ObserveOutcome {
+  std::vector<int> updated_ids;  // objects created or updated, in the order of objects()
+  int unseen_object_id = 0;      // the object the unseen-object rule measured, 0 = none
+};
+
 struct NextView {
   enum class Kind { kMove, kExplore, kDone };
   Kind kind = Kind::kDone;
@@ -85,10 +93,19 @@ class ActiveSession {
   static Result<ActiveSession> Create(const ObservationModel& model, const ViewPolicy& policy,
                                       const ActiveSessionOptions& options = {});
 
-  // Updates every object the clusters belong to. INVALID_ARGUMENT for a bad
-  // pose or cluster (non-finite, template out of range, bad ψ); on error no
-  // belief changes.
-  Status Observe(const Pose3& X_WC, const std::vector<ClusterObservation>& clusters);
+  // Updates every object the clusters belong to, seen by `camera` at X_WC
+  // (the camera's intrinsics decide what was in its field of view).
+  // INVALID_ARGUMENT for a bad pose or cluster (non-finite, template out of
+  // range, bad ψ); on error nothing changes.
+  //
+  // The unseen-object rule: when the object under evaluation is in the field
+  // of view (its centroid projects into the image in front of the camera) but
+  // no cluster joined it — hidden behind another object, or segmented into a
+  // neighbour — it gets a fully occluded "no detection" measurement from this
+  // viewpoint: no information about its class, but the view counts as
+  // visited, so the policy does not propose it again and again.
+  Result<ObserveOutcome> Observe(const Pose3& X_WC, const PinholeCamera& camera,
+                                 const std::vector<ClusterObservation>& clusters);
   // FAILED_PRECONDITION before the first observation.
   Result<NextView> NextBestView();
 
@@ -98,7 +115,18 @@ class ActiveSession {
   int observations() const { return num_observations_; }
   const ObservationModel& model() const { return *model_; }
 
+  // The session's state as bytes (objects, beliefs, the queue's position,
+  // the exploration step, the random engine) and back, for a store that
+  // keeps sessions across restarts. Restore needs a session made by Create
+  // with the same model, policy and options; DATA_LOSS for bytes that are
+  // truncated, of another format version, or do not fit the model. A
+  // restored session continues exactly as the saved one would have.
+  std::string Snapshot() const;
+  Status Restore(const std::string& bytes);
+
  private:
+  Status ApplyClusters(const Pose3& X_WC, const std::vector<ClusterObservation>& clusters,
+                       std::vector<TrackedObject>& objects) const;
   std::set<std::pair<int, int>> CellsOf(const ClusterObservation& c) const;
   int Associate(const ClusterObservation& c, const std::set<std::pair<int, int>>& cells,
                 const std::vector<TrackedObject>& objects) const;
@@ -109,13 +137,8 @@ class ActiveSession {
   int current_ = -1;                         // object under evaluation (id), −1 = unassigned
   int num_observations_ = 0;
   int explored_ = 0;
-  Vec3 first_camera_W_ = Vec3::Zero();
+  Pose3 X_WC_first_ = Pose3::Identity();  // the first observation's camera (where exploration starts)
   RandomEngine rng_;
 };
-
-// Pixels of a cluster: its points (camera frame) projected into the image,
-// each marking a (2·splat_px+1)² square. For DetectOcclusionState.
-std::vector<std::uint8_t> ClusterMask(const std::vector<Eigen::Vector3f>& points_C, const PinholeCamera& camera,
-                                      int splat_px = 1);
 
 }  // namespace vantage

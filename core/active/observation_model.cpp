@@ -10,9 +10,11 @@
 #include <sstream>
 
 #include "core/common/binary_io.h"
+#include "core/common/fnv1a.h"
 #include "core/common/parallel.h"
 #include "core/common/random.h"
 #include "core/recognition/features.h"
+#include "core/recognition/recognizer.h"
 #include "core/recognition/segmentation.h"
 #include "core/recognition/templates.h"
 #include "core/render/renderer.h"
@@ -20,30 +22,6 @@
 namespace vantage {
 namespace {
 constexpr const char* kMagic = "vantage-observation-model";
-
-// FNV-1a over the bytes of the values that shape the model. (Its own class,
-// not core/common/fnv1a.h: strings hash characters first and the key is
-// unpadded hex, and changing either would orphan every cached model.)
-class KeyHasher {
- public:
-  template <typename T>
-  void Add(const T& v) {
-    const auto* p = reinterpret_cast<const unsigned char*>(&v);
-    for (size_t i = 0; i < sizeof(T); ++i) h_ = (h_ ^ p[i]) * 1099511628211ULL;
-  }
-  void Add(const std::string& s) {
-    for (unsigned char c : s) h_ = (h_ ^ c) * 1099511628211ULL;
-    Add(s.size());
-  }
-  std::string Hex() const {
-    std::ostringstream out;
-    out << std::hex << h_;
-    return out.str();
-  }
-
- private:
-  std::uint64_t h_ = 1469598103934665603ULL;
-};
 
 Mat3 CameraRotationLookingFrom(const Vec3& dir) { return LookAt(dir, Vec3::Zero(), Vec3::UnitZ()).linear(); }
 }  // namespace
@@ -53,6 +31,13 @@ NoiseOptions ObservationModelOptions::DefaultSensorNoise() {
   n.kind = NoiseKind::kStructuredLight;
   n.max_incidence_rad = 1.35;  // ≈ 77°: grazing returns drop out
   return n;
+}
+
+SensorOptions ObservationModelOptions::sensor() const {
+  SensorOptions s;
+  s.occlusion = occlusion;
+  s.min_features = min_features;
+  return s;
 }
 
 Status ObservationModelOptions::Validate() const {
@@ -69,36 +54,15 @@ Status ObservationModelOptions::Validate() const {
 }
 
 std::string NominalObservationModel::Key(const RecognitionDatabase& db, const ObservationModelOptions& o) {
-  KeyHasher k;
-  k.Add(std::int32_t{kFormatVersion});
-  for (const auto& m : db.models()) k.Add(m.name);
-  k.Add(db.templates().size());
-  const auto& f = db.options().features;
-  k.Add(static_cast<int>(f.kind));
-  for (double v : {f.smoothing_radius_m, f.keypoint_spacing_m, f.normal_radius_m, f.descriptor_radius_m,
-                   db.options().cloud_voxel_m})
-    k.Add(v);
-  k.Add(f.max_keypoints);
-  k.Add(f.seed);
-  k.Add(db.options().templates.num_viewpoints);
-  k.Add(db.tree().num_nodes());
-  k.Add(db.tree().branching());
-  k.Add(o.num_fine_viewpoints);
-  k.Add(o.samples);
-  k.Add(o.radius_m);
-  k.Add(o.camera);
-  k.Add(static_cast<int>(o.noise.kind));
-  for (double v : {o.noise.sigma_m, o.noise.axial_a_m, o.noise.axial_b_per_m, o.noise.axial_c_m, o.noise.baseline_m,
-                   o.noise.disparity_step_px, o.noise.max_incidence_rad, o.occlusion.cut_fraction})
-    k.Add(v);
-  k.Add(o.min_features);
-  const RangeDenoiseOptions& d = o.range_denoise;
-  k.Add(static_cast<int>(d.enabled));
-  for (double v : {d.trigger_sigma_m, d.target_sigma_m, d.max_radius_m, d.estimate_radius_m, d.inlier_sigmas}) k.Add(v);
-  k.Add(d.estimate_samples);
-  k.Add(static_cast<int>(d.quadratic_fit));
-  k.Add(d.seed);
-  k.Add(o.seed);
+  Fnv1a k;
+  k.Pod<std::int32_t>(kFormatVersion);
+  // The database the detector ranks against: its models, templates, options and tree.
+  for (const auto& m : db.models()) k.String(m.name);
+  k.Pod<std::uint64_t>(db.templates().size());
+  WriteFields(k, db.options());
+  k.Pod<std::int32_t>(db.tree().num_nodes());
+  k.Pod<std::int32_t>(db.tree().branching());
+  WriteFields(k, o);
   return k.Hex();
 }
 
@@ -117,6 +81,22 @@ int NominalObservationModel::NearestView(const Vec3& dir_O) const {
     if (dot > best_dot) best_dot = dot, best = v;
   }
   return best;
+}
+
+Result<std::array<DetectorReading, kNumOcclusionStates>> ReadEveryOcclusionState(
+    const std::vector<Eigen::Vector3f>& points_C, const RecognitionDatabase& db, const ObservationModelOptions& options) {
+  // One thread per rendering: the learner runs renderings in parallel instead.
+  VANTAGE_ASSIGN_OR_RETURN(DescribedQuery q, DescribeQuery(points_C, db, options.range_denoise, 1));
+  const ImageExtent extent = ComputeImageExtent(q.points_C);
+  std::array<DetectorReading, kNumOcclusionStates> out;
+  for (int psi = 0; psi < kNumOcclusionStates; ++psi) {
+    std::vector<int> rows;  // the keypoints outside ψ's occluded region
+    for (int i = 0; i < q.features.size(); ++i)
+      if (!InOccludedRegion(q.features.keypoints[i], psi, extent, options.occlusion.cut_fraction)) rows.push_back(i);
+    VANTAGE_ASSIGN_OR_RETURN(out[psi], ReadDetector(psi, options.min_features,
+                                                    [&] { return RankDescribedRows(q.features, rows, db.tree()); }));
+  }
+  return out;
 }
 
 Result<NominalObservationModel> NominalObservationModel::Build(const RecognitionDatabase& db,
@@ -146,8 +126,6 @@ Result<NominalObservationModel> NominalObservationModel::Build(const Recognition
   const int n_views = out.num_views(), n_models = out.num_models(), n_samples = options.samples;
   out.top_.assign(static_cast<size_t>(n_views) * n_models * kNumOcclusionStates * n_samples, -1);
 
-  FeatureOptions features = db.options().features;
-  features.num_threads = 1;  // parallel over jobs instead
   const int total = n_views * n_models;
   std::atomic<int> done{0};
   std::mutex mutex;
@@ -179,28 +157,11 @@ Result<NominalObservationModel> NominalObservationModel::Build(const Recognition
           const float z = noisy.depth.at(x, y);
           if (z > 0) points.push_back((options.camera.RayDirection(x, y) * z).cast<float>());
         }
-      auto denoised = DenoiseRanges(points, options.range_denoise);
-      if (!denoised.ok()) return fail(denoised.status());
-      points = VoxelDownsample(denoised->points_C, db.options().cloud_voxel_m);
-      auto f = ComputeFeatures(points, features);
-      if (!f.ok()) return fail(f.status());
-      const ImageExtent extent = ComputeImageExtent(points);
-      for (int psi = 0; psi < kNumOcclusionStates; ++psi) {
-        std::vector<int> rows;
-        if (psi != kFullyOccluded)
-          for (int i = 0; i < f->size(); ++i)
-            if (!InOccludedRegion(f->keypoints[i], psi, extent, options.occlusion.cut_fraction)) rows.push_back(i);
-        int top = -1;
-        if (static_cast<int>(rows.size()) >= options.min_features) {
-          Eigen::MatrixXf d(static_cast<Eigen::Index>(rows.size()), f->descriptors.cols());
-          for (size_t r = 0; r < rows.size(); ++r) d.row(static_cast<Eigen::Index>(r)) = f->descriptors.row(rows[r]);
-          auto ranking = db.tree().Query(d, 1);
-          if (!ranking.ok()) return fail(ranking.status());
-          if (!ranking->empty()) top = (*ranking)[0].template_index;
-        }
+      auto readings = ReadEveryOcclusionState(points, db, options);
+      if (!readings.ok()) return fail(readings.status());
+      for (int psi = 0; psi < kNumOcclusionStates; ++psi)
         out.top_[((static_cast<size_t>(v) * n_models + m) * kNumOcclusionStates + psi) * n_samples + k] =
-            static_cast<std::int16_t>(top);
-      }
+            static_cast<std::int16_t>((*readings)[psi].top_template);
     }
     const int d = ++done;
     if (progress) {
@@ -220,15 +181,7 @@ Status NominalObservationModel::Save(const std::string& path) const {
   w.String(kMagic);
   w.Pod<std::int32_t>(kFormatVersion);
   w.String(key_);
-  const auto& o = options_;
-  w.Pod<std::int32_t>(o.num_fine_viewpoints);
-  w.Pod<std::int32_t>(o.samples);
-  w.Pod(o.radius_m);
-  w.Pod(o.camera);
-  w.Pod(o.noise);
-  w.Pod(o.occlusion);
-  w.Pod<std::int32_t>(o.min_features);
-  w.Pod(o.seed);
+  WriteFields(w, options_);
   w.Pod(build_seconds_);
   w.Pod<std::uint64_t>(model_names_.size());
   for (const auto& n : model_names_) w.String(n);
@@ -249,14 +202,7 @@ Result<NominalObservationModel> NominalObservationModel::Load(const std::string&
   NominalObservationModel m;
   m.key_ = r.String();
   auto& o = m.options_;
-  o.num_fine_viewpoints = r.Pod<std::int32_t>();
-  o.samples = r.Pod<std::int32_t>();
-  o.radius_m = r.Pod<double>();
-  o.camera = r.Pod<PinholeCamera>();
-  o.noise = r.Pod<NoiseOptions>();
-  o.occlusion = r.Pod<OcclusionOptions>();
-  o.min_features = r.Pod<std::int32_t>();
-  o.seed = r.Pod<std::uint64_t>();
+  ReadFields(r, o);
   m.build_seconds_ = r.Pod<double>();
   const auto n_models = r.Pod<std::uint64_t>();
   if (!r.ok() || n_models > 100000) return DataLoss(what + " is truncated or corrupt");

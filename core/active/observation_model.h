@@ -28,12 +28,14 @@
 // Histograms pool neighbouring fine viewpoints and are smoothed with a
 // pseudo-count so no likelihood is zero (ObservationModelProjection).
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "core/active/detector_sensor.h"
 #include "core/active/hypotheses.h"
 #include "core/active/occlusion.h"
 #include "core/active/planning_views.h"
@@ -44,6 +46,7 @@
 #include "core/recognition/range_denoise.h"
 #include "core/recognition/recognition_database.h"
 #include "core/render/noise.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -61,13 +64,40 @@ struct ObservationModelOptions {
   int num_threads = 2;            // (viewpoint, model) jobs run in parallel
   std::uint64_t seed = 0;
   Status Validate() const;
+  // The sensor this model describes: its occlusion options and min_features.
+  SensorOptions sensor() const;
   // Structured-light noise of an Xtion-class sensor with grazing dropout.
   static NoiseOptions DefaultSensorNoise();
 };
 
+// The fields that shape results, for files and cache keys (core/common/fields.h);
+// not num_threads, which does not change them.
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, ObservationModelOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.num_fine_viewpoints);
+  io(o.samples);
+  io(o.radius_m);
+  io(o.camera);
+  io(o.noise);
+  io(o.occlusion);
+  io(o.min_features);
+  io(o.range_denoise);
+  io(o.seed);
+}
+VANTAGE_FIELDS_COUNTED(ObservationModelOptions, 272);
+
+// The detector's readings of one rendering of an isolated object (its points
+// in the camera frame) for every occlusion state ψ: the points are described
+// once (DescribeQuery, as Recognizer::Classify describes them), the keypoints
+// in ψ's occluded region (training definition, occlusion.h) are left out, and
+// ReadDetector (detector_sensor.h) decides each reading. The learner's sensor.
+Result<std::array<DetectorReading, kNumOcclusionStates>> ReadEveryOcclusionState(
+    const std::vector<Eigen::Vector3f>& points_C, const RecognitionDatabase& db, const ObservationModelOptions& options);
+
 class NominalObservationModel {
  public:
-  static constexpr int kFormatVersion = 1;
+  static constexpr int kFormatVersion = 2;  // 2: options written field by field
   // Renders every (fine viewpoint, model), `samples` noisy times, runs the
   // detector for every occlusion state. `progress` gets (done, total) jobs.
   static Result<NominalObservationModel> Build(const RecognitionDatabase& db, const ObjectDatabase& objects,

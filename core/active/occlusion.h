@@ -24,6 +24,7 @@
 #include "core/geometry/camera.h"
 #include "core/geometry/pose.h"
 #include "core/render/depth_image.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -44,6 +45,18 @@ struct OcclusionOptions {
   int min_points = 30;          // fewer object points than this: fully occluded
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h).
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, OcclusionOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.cut_fraction);
+  io(o.depth_gap_m);
+  io(o.search_px);
+  io(o.side_fraction);
+  io(o.min_points);
+}
+VANTAGE_FIELDS_COUNTED(OcclusionOptions, 40);
 
 // Extent of a cloud in the normalised image plane (x/z, y/z) of its camera.
 struct ImageExtent {

@@ -15,6 +15,7 @@
 #include "core/common/status.h"
 #include "core/geometry/pose.h"
 #include "core/geometry/view_sphere.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -25,6 +26,17 @@ struct PlanningViewOptions {
   double measurement_cost = 1.0;    // d0 (eq. 5.7)
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h).
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, PlanningViewOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.num_viewpoints);
+  io(o.min_elevation_rad);
+  io(o.neighbours);
+  io(o.measurement_cost);
+}
+VANTAGE_FIELDS_COUNTED(PlanningViewOptions, 32);
 
 class PlanningViews {
  public:

@@ -20,6 +20,12 @@ enum class StatusCode {
   kInternal,           // an invariant of ours broke: a bug
   kCancelled,          // the caller asked the work to stop (e.g. a should_stop hook said so)
   kDeadlineExceeded,   // the caller's deadline passed before the work finished
+  kUnavailable,        // a service this one depends on does not answer now (retry later)
+  kAborted,            // a concurrent change won (a stale version); retry with fresh state
+  kUnimplemented,      // the request asks for something this build does not do
+  kAlreadyExists,      // a thing to create exists already
+  kPermissionDenied,   // the caller may not use this thing
+  kUnauthenticated,    // the caller did not say who it is, or not credibly
 };
 
 const char* StatusCodeName(StatusCode code);
@@ -49,6 +55,12 @@ inline Status DataLoss(std::string m) { return {StatusCode::kDataLoss, std::move
 inline Status Internal(std::string m) { return {StatusCode::kInternal, std::move(m)}; }
 inline Status Cancelled(std::string m) { return {StatusCode::kCancelled, std::move(m)}; }
 inline Status DeadlineExceeded(std::string m) { return {StatusCode::kDeadlineExceeded, std::move(m)}; }
+inline Status Unavailable(std::string m) { return {StatusCode::kUnavailable, std::move(m)}; }
+inline Status Aborted(std::string m) { return {StatusCode::kAborted, std::move(m)}; }
+inline Status Unimplemented(std::string m) { return {StatusCode::kUnimplemented, std::move(m)}; }
+inline Status AlreadyExists(std::string m) { return {StatusCode::kAlreadyExists, std::move(m)}; }
+inline Status PermissionDenied(std::string m) { return {StatusCode::kPermissionDenied, std::move(m)}; }
+inline Status Unauthenticated(std::string m) { return {StatusCode::kUnauthenticated, std::move(m)}; }
 
 // A value or the Status that explains why there is none.
 template <typename T>

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/common/status.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -39,5 +40,20 @@ struct PinholeCamera {
   std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& p_C) const;
   int pixel_count() const { return width_px * height_px; }
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h).
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, PinholeCamera>
+void VisitFields(Io& io, S& o) {
+  io(o.width_px);
+  io(o.height_px);
+  io(o.fx_px);
+  io(o.fy_px);
+  io(o.cx_px);
+  io(o.cy_px);
+  io(o.min_range_m);
+  io(o.max_range_m);
+}
+VANTAGE_FIELDS_COUNTED(PinholeCamera, 56);
 
 }  // namespace vantage

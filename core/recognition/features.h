@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/common/status.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -32,6 +33,21 @@ struct FeatureOptions {
   int num_threads = 1;                 // OpenMP threads inside PCL
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h);
+// not num_threads, which does not change them.
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, FeatureOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.kind);
+  io(o.smoothing_radius_m);
+  io(o.keypoint_spacing_m);
+  io(o.normal_radius_m);
+  io(o.descriptor_radius_m);
+  io(o.max_keypoints);
+  io(o.seed);
+}
+VANTAGE_FIELDS_COUNTED(FeatureOptions, 64);
 
 struct Features {
   std::vector<Eigen::Vector3f> keypoints;  // same frame as the input cloud, metres

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "core/common/status.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -43,6 +44,22 @@ struct RangeDenoiseOptions {
   std::uint64_t seed = 0;
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h).
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, RangeDenoiseOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.enabled);
+  io(o.trigger_sigma_m);
+  io(o.target_sigma_m);
+  io(o.max_radius_m);
+  io(o.estimate_radius_m);
+  io(o.estimate_samples);
+  io(o.inlier_sigmas);
+  io(o.quadratic_fit);
+  io(o.seed);
+}
+VANTAGE_FIELDS_COUNTED(RangeDenoiseOptions, 72);
 
 struct RangeNoiseEstimate {
   double sigma_m = 0;              // robust σ of the range residuals

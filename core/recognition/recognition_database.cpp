@@ -104,20 +104,7 @@ Status RecognitionDatabase::Save(const std::string& path) const {
   w.String(kMagic);
   w.Pod<std::int32_t>(kFormatVersion);
   // Options that shape the data (for a reader to check compatibility).
-  const auto& o = options_;
-  w.Pod<std::int32_t>(o.templates.num_viewpoints);
-  w.Pod(o.templates.radius_m);
-  w.Pod(o.templates.camera);
-  w.Pod<std::int32_t>(static_cast<int>(o.features.kind));
-  w.Pod(o.features.smoothing_radius_m);
-  w.Pod(o.features.keypoint_spacing_m);
-  w.Pod(o.features.normal_radius_m);
-  w.Pod(o.features.descriptor_radius_m);
-  w.Pod<std::int32_t>(o.features.max_keypoints);
-  w.Pod(o.features.seed);
-  w.Pod(o.tree);
-  w.Pod(o.cloud_voxel_m);
-  w.Pod<std::int32_t>(o.model_samples);
+  WriteFields(w, options_);
   w.Pod<std::uint64_t>(models_.size());
   for (const auto& m : models_) {
     w.String(m.name);
@@ -152,20 +139,7 @@ Result<RecognitionDatabase> RecognitionDatabase::Load(const std::string& path) {
     return DataLoss(what + " has format version " + std::to_string(version) + "; this build reads version " +
                     std::to_string(kFormatVersion) + " (rebuild it with `vantage train`)");
   RecognitionDatabase db;
-  auto& o = db.options_;
-  o.templates.num_viewpoints = r.Pod<std::int32_t>();
-  o.templates.radius_m = r.Pod<double>();
-  o.templates.camera = r.Pod<PinholeCamera>();
-  o.features.kind = static_cast<DescriptorKind>(r.Pod<std::int32_t>());
-  o.features.smoothing_radius_m = r.Pod<double>();
-  o.features.keypoint_spacing_m = r.Pod<double>();
-  o.features.normal_radius_m = r.Pod<double>();
-  o.features.descriptor_radius_m = r.Pod<double>();
-  o.features.max_keypoints = r.Pod<std::int32_t>();
-  o.features.seed = r.Pod<std::uint64_t>();
-  o.tree = r.Pod<VpTreeOptions>();
-  o.cloud_voxel_m = r.Pod<double>();
-  o.model_samples = r.Pod<std::int32_t>();
+  ReadFields(r, db.options_);
   const auto n_models = r.Pod<std::uint64_t>();
   if (!r.ok() || n_models > 100000) return DataLoss(what + " is truncated or corrupt (header)");
   for (std::uint64_t i = 0; i < n_models && r.ok(); ++i) {

@@ -12,6 +12,7 @@
 #include "core/recognition/features.h"
 #include "core/recognition/templates.h"
 #include "core/recognition/vp_tree.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -25,6 +26,19 @@ struct RecognitionDatabaseOptions {
   int num_threads = 2;       // feature extraction workers
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h);
+// not num_threads, which does not change them.
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, RecognitionDatabaseOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.templates);
+  io(o.features);
+  io(o.tree);
+  io(o.cloud_voxel_m);
+  io(o.model_samples);
+}
+VANTAGE_FIELDS_COUNTED(RecognitionDatabaseOptions, 184);
 
 struct TemplateRecord {
   int model_index = 0;
@@ -44,7 +58,7 @@ struct ModelRecord {
 
 class RecognitionDatabase {
  public:
-  static constexpr int kFormatVersion = 2;
+  static constexpr int kFormatVersion = 3;  // 3: options written field by field
 
   // Renders the templates, computes their features and trains the VP-Tree.
   static Result<RecognitionDatabase> Build(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options,

@@ -87,18 +87,28 @@ std::vector<VpTemplateMatch> Recognizer::RankTemplatesByMatches(const Eigen::Mat
   return all;
 }
 
+Result<DescribedQuery> DescribeQuery(const std::vector<Eigen::Vector3f>& points_C, const RecognitionDatabase& db,
+                                     const RangeDenoiseOptions& denoise, int num_threads) {
+  DescribedQuery out;
+  VANTAGE_ASSIGN_OR_RETURN(RangeDenoiseResult denoised, DenoiseRanges(points_C, denoise));
+  out.range_noise_m = denoised.estimate.sigma_m;
+  out.points_C = VoxelDownsample(denoised.points_C, db.options().cloud_voxel_m);
+  FeatureOptions f = db.options().features;  // exactly as the templates were described ...
+  f.num_threads = num_threads;               // ... on any number of threads
+  VANTAGE_ASSIGN_OR_RETURN(out.features, ComputeFeatures(out.points_C, f));
+  return out;
+}
+
 Result<ClusterRanking> Recognizer::Classify(const std::vector<Eigen::Vector3f>& points, int top_k) const {
   if (top_k < 1) return InvalidArgument("classify: top_k must be >= 1");
+  VANTAGE_ASSIGN_OR_RETURN(DescribedQuery q, DescribeQuery(points, *db_, options_.range_denoise, options_.num_threads));
   ClusterRanking out;
-  VANTAGE_ASSIGN_OR_RETURN(RangeDenoiseResult denoised, DenoiseRanges(points, options_.range_denoise));
-  out.range_noise_m = denoised.estimate.sigma_m;
-  const std::vector<Eigen::Vector3f> sampled = VoxelDownsample(denoised.points_C, db_->options().cloud_voxel_m);
-  out.num_points = static_cast<int>(sampled.size());
-  for (const auto& p : sampled) out.centroid_C += p;
-  if (!sampled.empty()) out.centroid_C /= static_cast<float>(sampled.size());
-  VANTAGE_ASSIGN_OR_RETURN(Features f, ComputeFeatures(sampled, QueryFeatureOptions()));
-  out.num_features = f.size();
-  VANTAGE_ASSIGN_OR_RETURN(out.ranking, db_->tree().Query(f.descriptors, top_k));
+  out.range_noise_m = q.range_noise_m;
+  out.num_points = static_cast<int>(q.points_C.size());
+  for (const auto& p : q.points_C) out.centroid_C += p;
+  if (!q.points_C.empty()) out.centroid_C /= static_cast<float>(q.points_C.size());
+  out.num_features = q.features.size();
+  VANTAGE_ASSIGN_OR_RETURN(out.ranking, db_->tree().Query(q.features.descriptors, top_k));
   return out;
 }
 

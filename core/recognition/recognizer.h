@@ -97,6 +97,17 @@ struct RecognitionResult {
   StageTimes times;
 };
 
+// An object's points as the detector sees them (Recognizer::Classify and the
+// observation-model learner): ranges smoothed when noisy (range_denoise.h),
+// downsampled to the templates' density, described exactly like the templates.
+struct DescribedQuery {
+  std::vector<Eigen::Vector3f> points_C;  // after denoising and downsampling
+  Features features;
+  double range_noise_m = 0;  // estimated σ of the input's range noise, metres
+};
+Result<DescribedQuery> DescribeQuery(const std::vector<Eigen::Vector3f>& points_C, const RecognitionDatabase& db,
+                                     const RangeDenoiseOptions& denoise, int num_threads);
+
 // Asked between stages and before every cluster and pose hypothesis of a
 // Recognize call; returning true stops the call with StatusCode::kCancelled.
 // Lets a server honour its client's deadline. Called by one thread at a

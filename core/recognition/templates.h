@@ -11,6 +11,7 @@
 #include "core/geometry/camera.h"
 #include "core/geometry/pose.h"
 #include "core/mesh/object_database.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -21,6 +22,17 @@ struct TemplateOptions {
   int num_threads = 2;           // models rendered in parallel
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h);
+// not num_threads, which does not change them.
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, TemplateOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.num_viewpoints);
+  io(o.radius_m);
+  io(o.camera);
+}
+VANTAGE_FIELDS_COUNTED(TemplateOptions, 80);
 
 struct TemplateView {
   int model_index = 0;

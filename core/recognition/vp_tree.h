@@ -46,6 +46,7 @@
 #include <vector>
 
 #include "core/common/status.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -68,6 +69,17 @@ struct VpTreeOptions {
   std::uint64_t seed = 0;    // picks the seed features; node i draws from MakeEngine(seed, i)
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h).
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, VpTreeOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.depth);
+  io(o.branching);
+  io(o.lloyd_iterations);
+  io(o.seed);
+}
+VANTAGE_FIELDS_COUNTED(VpTreeOptions, 24);
 
 // One training template: the local descriptors of one view of one model.
 struct TemplateDescriptors {

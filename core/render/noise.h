@@ -18,6 +18,7 @@
 #include "core/common/status.h"
 #include "core/geometry/camera.h"
 #include "core/render/renderer.h"
+#include "core/common/fields.h"
 
 namespace vantage {
 
@@ -38,6 +39,21 @@ struct NoiseOptions {
 
   Status Validate() const;
 };
+
+// The fields that shape results, for files and cache keys (core/common/fields.h).
+template <class Io, class S>
+  requires std::same_as<std::remove_const_t<S>, NoiseOptions>
+void VisitFields(Io& io, S& o) {
+  io(o.kind);
+  io(o.sigma_m);
+  io(o.axial_a_m);
+  io(o.axial_b_per_m);
+  io(o.axial_c_m);
+  io(o.baseline_m);
+  io(o.disparity_step_px);
+  io(o.max_incidence_rad);
+}
+VANTAGE_FIELDS_COUNTED(NoiseOptions, 64);
 
 // Adds noise to out.depth in place (labels of dropped pixels become 0).
 // Deterministic for a given seed.

@@ -211,12 +211,17 @@ check("grafana dashboard provider path %s is the dashboards mount" % provider_pa
       dash_target is not None and dash_target in provider_paths)
 
 # Metric names and labels as the servers register them with prometheus-cpp:
-# BuildCounter()/BuildHistogram()/BuildGauge() .Name("..."), and label names
+# BuildCounter()/BuildHistogram()/BuildGauge() .Name("...") or the names given
+# to RequestMetrics, and label names
 # in .Add({{"rpc", ...}, {"code", ...}}) (today all in server/metrics.cpp).
 metric_src = "\n".join(read(os.path.join(root, "server", f)) for f in sorted(os.listdir(os.path.join(root, "server")))
                        if f.endswith(".cpp"))
 histograms = set(re.findall(r'BuildHistogram\(\)\s*\.Name\("(\w+)"\)', metric_src))
 metric_names = set(re.findall(r'Build(?:Counter|Gauge|Histogram|Summary)\(\)\s*\.Name\("(\w+)"\)', metric_src))
+# The request metrics every server has: RequestMetrics({"<counter>", "<histogram>", "<gauge>", ...}).
+for counter, histogram, gauge in re.findall(r'RequestMetrics\(\{"(\w+)",\s*"(\w+)",\s*"(\w+)"', metric_src):
+    metric_names |= {counter, histogram, gauge}
+    histograms.add(histogram)
 labels = {"le", "job", "instance"}  # le: histogram buckets; job, instance: added by Prometheus
 for group in re.findall(r'Add\(\s*\{((?:\s*\{\s*"\w+"\s*,[^{}]*\}\s*,?)+)\s*\}', metric_src):
     labels |= set(re.findall(r'\{\s*"(\w+)"\s*,', group))

@@ -33,8 +33,8 @@ inline std::string ReadFile(const std::string& path) {
 
 class ServerProcess {
  public:
-  // `binary` of the server; `args` after --listen/--port-file (and
-  // --metrics-listen 127.0.0.1:0 unless `args` sets it).
+  // `binary` of the server; `args` after --port-file (and --listen
+  // 127.0.0.1:0 and --metrics-listen 127.0.0.1:0 unless `args` sets them).
   ServerProcess(const std::string& binary, const std::vector<std::string>& args, const std::string& dir,
                 const std::string& name)
       : port_file_(dir + "/" + name + ".port.json"), log_(dir + "/" + name + ".log") {
@@ -44,7 +44,8 @@ class ServerProcess {
       return;
     }
     fs::remove(port_file_);
-    std::vector<std::string> argv = {binary, "--listen", "127.0.0.1:0", "--port-file", port_file_};
+    std::vector<std::string> argv = {binary, "--port-file", port_file_};
+    if (std::find(args.begin(), args.end(), "--listen") == args.end()) argv.insert(argv.end(), {"--listen", "127.0.0.1:0"});
     if (std::find(args.begin(), args.end(), "--metrics-listen") == args.end())
       argv.insert(argv.end(), {"--metrics-listen", "127.0.0.1:0"});
     argv.insert(argv.end(), args.begin(), args.end());
@@ -107,7 +108,21 @@ class ServerProcess {
     return exit_code_;
   }
 
+  // SIGKILL, as a crash or an OOM kill would end it; the exit code (128 + 9).
+  int Kill() {
+    if (!running()) return exit_code_;
+    kill(pid_, SIGKILL);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    exit_code_ = 128 + SIGKILL;
+    return exit_code_;
+  }
+
   const std::string& address() const { return address_; }
+  int port() const {
+    const auto colon = address_.rfind(':');
+    return colon == std::string::npos ? 0 : std::atoi(address_.c_str() + colon + 1);
+  }
   std::string log() const { return ReadFile(log_); }
 
   // GET /metrics over loopback.

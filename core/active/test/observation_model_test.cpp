@@ -11,14 +11,19 @@
 
 #include "core/active/active_pomdp.h"
 #include "core/active/active_session.h"
+#include "core/active/detector_sensor.h"
 #include "core/active/policies.h"
 #include "core/active/pomdp_io.h"
+#include "core/recognition/recognizer.h"
+#include "core/recognition/templates.h"
+#include "core/render/renderer.h"
 
 namespace vantage {
 namespace {
 
 constexpr double kPi = 3.141592653589793;
 const std::vector<std::string> kModels = {"handlebottle", "watercan", "gastank"};
+const PinholeCamera kCamera = PinholeCamera::AsusXtion();
 
 const ObjectDatabase& Objects() {
   static const ObjectDatabase db = [] {
@@ -313,10 +318,10 @@ TEST(ActiveSession, TracksObjectsAndDecidesThroughTheLoop) {
   }
   const Vec3 a(0.0, 0.0, 0.1), b(0.3, 0.0, 0.1);
   const Pose3 X_WC = LookAt(Vec3(-0.8, 0.2, 0.6), Vec3(0.15, 0, 0.1));
-  ASSERT_TRUE(session->Observe(X_WC, {{a, bottle_template, kNotOccluded, 500}, {b, gastank_template, kNotOccluded, 500}}).ok());
+  ASSERT_TRUE(session->Observe(X_WC, kCamera, {{a, bottle_template, kNotOccluded, 500}, {b, gastank_template, kNotOccluded, 500}}).ok());
   ASSERT_EQ(session->objects().size(), 2u);
   // A cluster 2 cm from the first object joins it.
-  ASSERT_TRUE(session->Observe(X_WC, {{a + Vec3(0.02, 0, 0), bottle_template, kNotOccluded, 500}}).ok());
+  ASSERT_TRUE(session->Observe(X_WC, kCamera, {{a + Vec3(0.02, 0, 0), bottle_template, kNotOccluded, 500}}).ok());
   ASSERT_EQ(session->objects().size(), 2u);
   EXPECT_EQ(session->objects()[0].measurements, 2);
   // Seen from the other side, the visible half of the first object has its
@@ -332,19 +337,19 @@ TEST(ActiveSession, TracksObjectsAndDecidesThroughTheLoop) {
       }
     ClusterObservation first{Vec3(0, -0.05, 0.1), bottle_template, kNotOccluded, 200, near_half};
     ClusterObservation second{Vec3(0, 0.04, 0.1), bottle_template, kNotOccluded, 200, far_half};
-    ASSERT_TRUE(s2->Observe(X_WC, {first}).ok());
-    ASSERT_TRUE(s2->Observe(X_WC, {second}).ok());
+    ASSERT_TRUE(s2->Observe(X_WC, kCamera, {first}).ok());
+    ASSERT_TRUE(s2->Observe(X_WC, kCamera, {second}).ok());
     EXPECT_EQ(s2->objects().size(), 1u);
     ClusterObservation elsewhere{Vec3(0.5, 0.3, 0.1), bottle_template, kNotOccluded, 200, {Vec3(0.5, 0.3, 0.1)}};
-    ASSERT_TRUE(s2->Observe(X_WC, {elsewhere}).ok());
+    ASSERT_TRUE(s2->Observe(X_WC, kCamera, {elsewhere}).ok());
     EXPECT_EQ(s2->objects().size(), 2u);
   }
   // Bad input changes nothing.
   const Belief before = session->objects()[0].belief;
   Pose3 bad = X_WC;
   bad.translation().x() = NAN;
-  EXPECT_EQ(session->Observe(bad, {{a, bottle_template, kNotOccluded, 500}}).code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(session->Observe(X_WC, {{a, 1 << 20, kNotOccluded, 500}}).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(session->Observe(bad, kCamera, {{a, bottle_template, kNotOccluded, 500}}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(session->Observe(X_WC, kCamera, {{a, 1 << 20, kNotOccluded, 500}}).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(session->objects()[0].belief, before);
   // The object more likely to be of interest is evaluated first.
   auto next = session->NextBestView();
@@ -359,13 +364,208 @@ TEST(ActiveSession, TracksObjectsAndDecidesThroughTheLoop) {
     const TrackedObject* obj = session->Find(next->object_id);
     std::vector<ClusterObservation> seen;
     if (obj) seen.push_back({obj->centroid_W, obj->id == 1 ? bottle_template : gastank_template, kNotOccluded, 500});
-    ASSERT_TRUE(session->Observe(cam, seen).ok());
+    ASSERT_TRUE(session->Observe(cam, kCamera, seen).ok());
     next = session->NextBestView();
   }
   ASSERT_TRUE(next.ok());
   EXPECT_EQ(next->kind, NextView::Kind::kDone);
   for (const auto& o : session->objects()) EXPECT_TRUE(o.decided);
   EXPECT_NE(session->objects()[1].decision, -1);
+}
+
+}  // namespace
+}  // namespace vantage
+
+namespace vantage {
+namespace {
+
+// A noise-free view of one isolated model from fine viewpoint `v` of the
+// learner's view sphere: the depth image and the object's points and mask.
+struct IsolatedView {
+  DepthImage depth;
+  LabelledObject object;
+};
+IsolatedView RenderIsolated(const std::string& model_name, const Vec3& dir_O, const ObservationModelOptions& o) {
+  const ObjectModel& model = *Objects().Find(model_name);
+  Renderer renderer;
+  const int mesh = renderer.AddMesh(model.mesh).value();
+  auto scene = renderer.CreateScene();
+  EXPECT_TRUE(scene->AddInstance(mesh, Pose3::Identity(), 1).ok());
+  scene->Commit();
+  const Vec3 centre = TemplateCentre(model);
+  const Pose3 X_OC = LookAt(centre + o.radius_m * dir_O, centre, Vec3::UnitZ());
+  auto r = scene->Render(o.camera, X_OC, {});
+  EXPECT_TRUE(r.ok());
+  IsolatedView out;
+  out.depth = r->depth;
+  out.object = PixelsOfLabel(r->depth, r->labels, o.camera, 1);
+  return out;
+}
+
+TEST(DetectorSensor, TheLiveSensorAndTheLearnerReadTheSameTemplateOnANoiseFreeRender) {
+  ObservationModelOptions o = SmallOptions();
+  o.noise.kind = NoiseKind::kNone;
+  auto recognizer = Recognizer::Create(std::shared_ptr<const RecognitionDatabase>(&Database(), [](auto*) {}), Objects());
+  ASSERT_TRUE(recognizer.ok()) << recognizer.status().ToString();
+  const auto classifier = MakeRecognizerClassifier(std::shared_ptr<const Recognizer>(std::move(recognizer).value()));
+  const auto dirs = FibonacciDirections(8);
+  int detected = 0;
+  for (const auto& name : kModels)
+    for (const Vec3& dir : dirs) {
+      const IsolatedView view = RenderIsolated(name, dir, o);
+      ASSERT_GT(view.object.points_C.size(), 100u) << name;
+      auto live = SenseObject(view.depth, view.object.mask, view.object.points_C, o.sensor(), *classifier);
+      ASSERT_TRUE(live.ok()) << live.status().ToString();
+      ASSERT_EQ(live->psi, kNotOccluded) << name << ": an isolated object at 1 m is seen whole";
+      auto learned = ReadEveryOcclusionState(view.object.points_C, Database(), o);
+      ASSERT_TRUE(learned.ok()) << learned.status().ToString();
+      const DetectorReading& l = (*learned)[kNotOccluded];
+      EXPECT_EQ(live->top_template, l.top_template) << name << " from " << dir.transpose();
+      EXPECT_EQ(live->num_features, l.num_features) << name;
+      detected += live->top_template >= 0;
+      // Fully occluded: no detection, and the detector does not run.
+      EXPECT_EQ((*learned)[kFullyOccluded].top_template, -1);
+      EXPECT_FALSE((*learned)[kFullyOccluded].classified);
+    }
+  EXPECT_GT(detected, 20);  // of 24 views: the comparison is not between two empty answers
+}
+
+TEST(DetectorSensor, ReadsNoDetectionWhenOccludedOrTooFewFeaturesAndPassesOtherErrors) {
+  int calls = 0;
+  const RankFn rich = [&]() -> Result<TemplateRanking> { return ++calls, TemplateRanking{7, 40, 0.3}; };
+  const RankFn poor = []() -> Result<TemplateRanking> { return TemplateRanking{7, 4, 0.3}; };
+  auto full = ReadDetector(kFullyOccluded, 5, rich);
+  ASSERT_TRUE(full.ok());
+  EXPECT_EQ(full->top_template, -1);
+  EXPECT_EQ(calls, 0);
+  auto seen = ReadDetector(kOccludedLeft, 5, rich);
+  ASSERT_TRUE(seen.ok());
+  EXPECT_EQ(seen->top_template, 7);
+  EXPECT_EQ(seen->psi, kOccludedLeft);
+  EXPECT_EQ(ReadDetector(kNotOccluded, 5, poor)->top_template, -1);
+  EXPECT_EQ(ReadDetector(kNotOccluded, 4, poor)->top_template, 7);
+  const RankFn degenerate = []() -> Result<TemplateRanking> { return InvalidArgument("3 points"); };
+  EXPECT_EQ(ReadDetector(kNotOccluded, 5, degenerate)->top_template, -1);
+  const RankFn down = []() -> Result<TemplateRanking> { return Unavailable("the recognition server is down"); };
+  EXPECT_EQ(ReadDetector(kNotOccluded, 5, down).status().code(), StatusCode::kUnavailable);
+  EXPECT_EQ(ReadDetector(kNumOcclusionStates, 5, rich).status().code(), StatusCode::kInvalidArgument);
+}
+
+int TemplateOf(const std::string& model) {
+  const auto& db = Database();
+  for (size_t t = 0; t < db.templates().size(); ++t)
+    if (db.models()[db.templates()[t].model_index].name == model) return static_cast<int>(t);
+  return -1;
+}
+
+TEST(ActiveSession, ARestoredSnapshotContinuesExactlyAsTheOriginal) {
+  const ObservationModel model = Model();
+  const auto random = MakeRandomPolicy(model);  // uses the session's random engine
+  ActiveSessionOptions so;
+  so.seed = 42;
+  auto original = ActiveSession::Create(model, *random, so);
+  ASSERT_TRUE(original.ok());
+  const Vec3 a(0, 0, 0.1), b(0.3, 0, 0.1);
+  const int bottle = TemplateOf("handlebottle"), gastank = TemplateOf("gastank");
+  const Pose3 X_WC0 = LookAt(Vec3(-0.8, 0.2, 0.6), Vec3(0.15, 0, 0.1));
+  auto look = [&](ActiveSession& s, const Pose3& X_WC, int step) {
+    std::vector<ClusterObservation> seen = {{a, step % 3 ? bottle : -1, kNotOccluded, 500},
+                                            {b, gastank, step % 2 ? kOccludedLeft : kNotOccluded, 500}};
+    ASSERT_TRUE(s.Observe(X_WC, kCamera, seen).ok());
+  };
+  look(*original, X_WC0, 0);
+  Pose3 X_WC = X_WC0;
+  for (int step = 1; step <= 3; ++step) {
+    auto next = original->NextBestView();
+    ASSERT_TRUE(next.ok());
+    if (next->kind != NextView::Kind::kDone) X_WC = next->X_WC;
+    look(*original, X_WC, step);
+  }
+  const std::string bytes = original->Snapshot();
+  auto restored = ActiveSession::Create(model, *random, so);
+  ASSERT_TRUE(restored.ok());
+  ASSERT_TRUE(restored->Restore(bytes).ok());
+  EXPECT_EQ(restored->Snapshot(), bytes);
+  for (int step = 4; step < 30; ++step) {
+    auto n1 = original->NextBestView();
+    auto n2 = restored->NextBestView();
+    ASSERT_TRUE(n1.ok() && n2.ok());
+    ASSERT_EQ(static_cast<int>(n1->kind), static_cast<int>(n2->kind)) << step;
+    EXPECT_EQ(n1->object_id, n2->object_id);
+    EXPECT_EQ(n1->view, n2->view);
+    EXPECT_TRUE(n1->X_WC.isApprox(n2->X_WC, 0)) << step;
+    EXPECT_EQ(n1->decided_now, n2->decided_now);
+    if (n1->kind == NextView::Kind::kDone) break;
+    look(*original, n1->X_WC, step);
+    look(*restored, n2->X_WC, step);
+  }
+  EXPECT_EQ(original->Snapshot(), restored->Snapshot());
+  // Bytes that are not a snapshot, or cut short, change nothing.
+  const std::string before = restored->Snapshot();
+  EXPECT_EQ(restored->Restore("not a snapshot").code(), StatusCode::kDataLoss);
+  EXPECT_EQ(restored->Restore(bytes.substr(0, bytes.size() / 2)).code(), StatusCode::kDataLoss);
+  EXPECT_EQ(restored->Snapshot(), before);
+  // A snapshot of a session with other hypotheses does not fit.
+  auto hyps = HypothesisSet::Create({{"watercan", YawHypotheses(3)}});
+  auto other_model = ObservationModel::Create(Nominal(), Database(), *hyps, *PlanningViews::Create());
+  ASSERT_TRUE(other_model.ok());
+  const auto other_policy = MakeStaticPolicy(*other_model);
+  auto other = ActiveSession::Create(*other_model, *other_policy);
+  ASSERT_TRUE(other.ok());
+  EXPECT_EQ(other->Restore(bytes).code(), StatusCode::kDataLoss);
+}
+
+TEST(ActiveSession, AnEmptyFirstViewExploresTheTableInsteadOfEndingTheScene) {
+  const ObservationModel model = Model();
+  const auto policy = MakeStaticPolicy(model);
+  auto session = ActiveSession::Create(model, *policy);
+  ASSERT_TRUE(session.ok());
+  const Vec3 table_point(0.1, -0.05, 0);
+  const Pose3 X_WC = LookAt(Vec3(-0.7, 0.3, 0.6), table_point);
+  ASSERT_TRUE(session->Observe(X_WC, kCamera, {}).ok());
+  auto next = session->NextBestView();
+  ASSERT_TRUE(next.ok());
+  ASSERT_EQ(next->kind, NextView::Kind::kExplore);
+  // The proposed camera looks at the point the first camera looked at.
+  const Vec3 axis = next->X_WC.linear().col(2);
+  const Vec3 to_point = (table_point - next->X_WC.translation()).normalized();
+  EXPECT_GT(axis.dot(to_point), 0.999);
+  int explores = 1;
+  for (; explores < 20; ++explores) {
+    ASSERT_TRUE(session->Observe(next->X_WC, kCamera, {}).ok());
+    next = session->NextBestView();
+    ASSERT_TRUE(next.ok());
+    if (next->kind != NextView::Kind::kExplore) break;
+  }
+  EXPECT_EQ(next->kind, NextView::Kind::kDone);
+  EXPECT_EQ(explores, ActiveSessionOptions().explore_views);
+}
+
+TEST(ActiveSession, TheObjectUnderEvaluationSeenByNoClusterGetsAFullyOccludedLook) {
+  const ObservationModel model = Model();
+  const auto policy = MakeGreedyMiPolicy(model);
+  auto session = ActiveSession::Create(model, *policy);
+  ASSERT_TRUE(session.ok());
+  const Vec3 a(0, 0, 0.1);
+  const Pose3 X_WC = LookAt(Vec3(-0.8, 0.2, 0.6), a);
+  ASSERT_TRUE(session->Observe(X_WC, kCamera, {{a, TemplateOf("handlebottle"), kNotOccluded, 500}}).ok());
+  auto next = session->NextBestView();
+  ASSERT_TRUE(next.ok());
+  ASSERT_EQ(next->kind, NextView::Kind::kMove);
+  const int id = next->object_id;
+  const int before = session->Find(id)->measurements;
+  // From the proposed view it is hidden: no cluster joins it.
+  auto hidden = session->Observe(next->X_WC, kCamera, {});
+  ASSERT_TRUE(hidden.ok());
+  EXPECT_EQ(hidden->unseen_object_id, id);
+  EXPECT_EQ(session->Find(id)->measurements, before + 1);
+  EXPECT_TRUE(session->Find(id)->visited[next->view]);
+  // A camera looking away from it does not count as a look.
+  const Pose3 away = LookAt(Vec3(-0.8, 0.2, 0.6), Vec3(-2, 2, 0.1));
+  auto elsewhere = session->Observe(away, kCamera, {});
+  ASSERT_TRUE(elsewhere.ok());
+  EXPECT_EQ(elsewhere->unseen_object_id, 0);
+  EXPECT_EQ(session->Find(id)->measurements, before + 1);
 }
 
 }  // namespace
