@@ -1,8 +1,12 @@
 #pragma once
 // Small helpers shared by the bench programs: timing, machine description and
-// the --json FILE convention (every bench writes its figures as JSON).
+// a CLI11 check (each program parses its flags with CLI11; every bench writes
+// its figures as JSON to --json FILE).
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -48,23 +52,18 @@ inline nlohmann::json Machine() {
   return {{"cpu", cpu}, {"hardware_threads", std::thread::hardware_concurrency()}, {"kernel", u.release}};
 }
 
-inline std::string JsonPathFromArgs(int argc, char** argv) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == "--json") return argv[i + 1];
-  return "";
-}
-
-// The value after `name` on the command line, or `fallback`.
-inline std::string Arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == name) return argv[i + 1];
-  return fallback;
-}
-
-inline bool HasFlag(int argc, char** argv, const char* flag) {
-  for (int i = 1; i < argc; ++i)
-    if (std::string(argv[i]) == flag) return true;
-  return false;
+// CLI11 check: a finite number > 0 (time budgets, step sizes). CLI11's own
+// PositiveNumber accepts infinity and prints its range, up to 1.8e308, in full.
+inline CLI::Validator Positive() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        if (end == s.c_str() || *end != '\0' || !std::isfinite(v) || !(v > 0))
+          return "must be a finite number > 0, not '" + s + "'";
+        return {};
+      },
+      "POSITIVE");
 }
 
 }  // namespace vantage::bench

@@ -17,6 +17,7 @@
 // dissertation), --obs-views N (128), --scenes-per-hypothesis N, --starts N,
 // --pomdp-seconds S, --seed S, --trace (print
 // the first episode of every scene).
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -38,7 +39,6 @@
 
 using namespace vantage;
 using nlohmann::json;
-using bench::Arg;
 using bench::OrDie;
 using bench::PercentPrinter;
 
@@ -233,16 +233,38 @@ json RunPolicy(const ViewPolicy& policy, const ObservationModel& model, const st
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string json_path = bench::JsonPathFromArgs(argc, argv);
-  const std::string cache = Arg(argc, argv, "--db-cache", "bench-cache");
-  const int per_hypothesis = std::stoi(Arg(argc, argv, "--scenes-per-hypothesis", "10"));
-  const int starts = std::stoi(Arg(argc, argv, "--starts", "50"));
-  const double pomdp_seconds = std::stod(Arg(argc, argv, "--pomdp-seconds", "60"));
-  const std::uint64_t seed = std::stoull(Arg(argc, argv, "--seed", "1"));
-  const bool trace = bench::HasFlag(argc, argv, "--trace");
+  std::string json_path, cache = "bench-cache";
+  int per_hypothesis = 10, starts = 50;
+  double pomdp_seconds = 60;
+  std::uint64_t seed = 1;
+  bool trace = false;
   ObservationModelOptions obs;
-  obs.samples = std::stoi(Arg(argc, argv, "--obs-samples", "20"));
-  obs.num_fine_viewpoints = std::stoi(Arg(argc, argv, "--obs-views", "128"));
+  obs.samples = 20;
+  obs.num_fine_viewpoints = 128;
+  CLI::App app{
+      "bench_active: Table 5.1 (dissertation sec. 5.7.1), static, random, greedy MI and non-myopic view "
+      "policies on the Handlebottle with 6 yaw hypotheses, with the real VP-Tree detector on rendered depth."};
+  app.add_option("--json", json_path, "Write the results as JSON to FILE");
+  app.add_option("--db-cache", cache, "Directory where the recognition database and the observation model are cached")
+      ->capture_default_str();
+  app.add_option("--obs-samples", obs.samples,
+                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
+      ->capture_default_str();
+  app.add_option("--obs-views", obs.num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
+  app.add_option("--scenes-per-hypothesis", per_hypothesis, "Scenes per true hypothesis")->capture_default_str();
+  app.add_option("--starts", starts, "Episodes from random starting viewpoints per scene and policy")
+      ->capture_default_str();
+  app.add_option("--pomdp-seconds", pomdp_seconds, "Time budget of the offline POMDP solve, seconds")
+      ->check(bench::Positive())
+      ->capture_default_str();
+  app.add_option("--seed", seed, "Seed of the scenes, the sensor noise, the starts and the solver")
+      ->capture_default_str();
+  app.add_flag("--trace", trace, "Print the first episode of every scene");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
   const int threads = std::max(1u, std::thread::hardware_concurrency());
   obs.num_threads = threads;
 

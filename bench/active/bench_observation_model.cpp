@@ -5,7 +5,8 @@
 // 1 and 2 threads.
 //
 // Options: --json FILE, --db-cache DIR, --obs-samples N (20 in the
-// dissertation), --obs-views N (128), --part speedup|build|all.
+// dissertation), --obs-views N (128), --part speedup|build|all (default all).
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <thread>
 
@@ -14,7 +15,6 @@
 
 using namespace vantage;
 using nlohmann::json;
-using bench::Arg;
 using bench::OrDie;
 
 namespace {
@@ -46,12 +46,29 @@ json Speedup() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string json_path = bench::JsonPathFromArgs(argc, argv);
-  const std::string cache = Arg(argc, argv, "--db-cache", "bench-cache");
-  const std::string part = Arg(argc, argv, "--part", "all");
+  std::string json_path, cache = "bench-cache", part = "all";
   ObservationModelOptions obs;
-  obs.samples = std::stoi(Arg(argc, argv, "--obs-samples", "20"));
-  obs.num_fine_viewpoints = std::stoi(Arg(argc, argv, "--obs-views", "128"));
+  obs.samples = 20;
+  obs.num_fine_viewpoints = 128;
+  CLI::App app{
+      "bench_observation_model: builds (or loads from --db-cache) the nominal observation model of "
+      "dissertation sec. 5.4 for the 21-class database, and measures the parallel speed-up of the build on a "
+      "small database with 1 and 2 threads."};
+  app.add_option("--json", json_path, "Write the results as JSON to FILE");
+  app.add_option("--db-cache", cache, "Directory where the recognition database and the observation model are cached")
+      ->capture_default_str();
+  app.add_option("--obs-samples", obs.samples,
+                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
+      ->capture_default_str();
+  app.add_option("--obs-views", obs.num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
+  app.add_option("--part", part, "build (the 21-class model), speedup (the small one, 1 and 2 threads) or all")
+      ->check(CLI::IsMember({"build", "speedup", "all"}))
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
   obs.num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   json out;
   out["bench"] = "observation_model";

@@ -14,6 +14,7 @@
 //
 // Options: --json FILE, --png FILE, --db-cache DIR, --obs-samples N,
 //          --obs-views N, --step-deg D, --pomdp-seconds S, --seed S.
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -37,7 +38,6 @@
 
 using namespace vantage;
 using nlohmann::json;
-using bench::Arg;
 using bench::OrDie;
 
 namespace {
@@ -81,16 +81,36 @@ RgbImage HeatMap(const std::vector<Trial>& trials, int n_yaw, int n_roll, double
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string json_path = bench::JsonPathFromArgs(argc, argv);
-  const std::string png_path = Arg(argc, argv, "--png", "");
-  const std::string cache = Arg(argc, argv, "--db-cache", "bench-cache");
-  const double step_deg = std::stod(Arg(argc, argv, "--step-deg", "7.5"));
-  const double pomdp_seconds = std::stod(Arg(argc, argv, "--pomdp-seconds", "60"));
-  const std::uint64_t seed = std::stoull(Arg(argc, argv, "--seed", "1"));
+  std::string json_path, png_path, cache = "bench-cache";
+  double step_deg = 7.5, pomdp_seconds = 60;
+  std::uint64_t seed = 1;
   const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   ObservationModelOptions obs;
-  obs.samples = std::stoi(Arg(argc, argv, "--obs-samples", "20"));
-  obs.num_fine_viewpoints = std::stoi(Arg(argc, argv, "--obs-views", "128"));
+  obs.samples = 20;
+  obs.num_fine_viewpoints = 128;
+  CLI::App app{
+      "bench_orientation: Fig. 5.3 (dissertation sec. 5.7.2), accuracy of the orientation estimates of "
+      "active episodes on the Watercan (6 yaw x 4 roll hypotheses), before and after ICP."};
+  app.add_option("--json", json_path, "Write the results as JSON to FILE");
+  app.add_option("--png", png_path, "Write a heat map of the error over (yaw, roll) to FILE");
+  app.add_option("--db-cache", cache, "Directory where the recognition database and the observation model are cached")
+      ->capture_default_str();
+  app.add_option("--obs-samples", obs.samples,
+                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
+      ->capture_default_str();
+  app.add_option("--obs-views", obs.num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
+  app.add_option("--step-deg", step_deg, "Step of the sweep of the true yaw and roll, degrees (dissertation: 7.5)")
+      ->check(bench::Positive())
+      ->capture_default_str();
+  app.add_option("--pomdp-seconds", pomdp_seconds, "Time budget of the offline POMDP solve, seconds")
+      ->check(bench::Positive())
+      ->capture_default_str();
+  app.add_option("--seed", seed, "Seed of the solver, the starts and the sensor noise")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
   obs.num_threads = threads;
 
   const bench::ActiveSetup setup = bench::LoadActiveSetup(cache, obs);

@@ -8,10 +8,11 @@
 //
 // Options: --json FILE, --db-cache DIR, --obs-samples N, --obs-views N,
 //          --budgets S1,S2,..., --pomdp-out FILE, --policy-out FILE, --seed S.
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 #include <thread>
+#include <vector>
 
 #include "active_setup.h"
 #include "bench_util.h"
@@ -20,25 +21,39 @@
 
 using namespace vantage;
 using nlohmann::json;
-using bench::Arg;
 using bench::OrDie;
 
-namespace {
-}  // namespace
-
 int main(int argc, char** argv) {
-  const std::string json_path = bench::JsonPathFromArgs(argc, argv);
-  const std::string cache = Arg(argc, argv, "--db-cache", "bench-cache");
+  std::string json_path, cache = "bench-cache", pomdp_out, policy_out;
+  std::uint64_t seed = 1;
+  std::vector<double> budgets{1, 5, 20, 60};
   ObservationModelOptions obs;
-  obs.samples = std::stoi(Arg(argc, argv, "--obs-samples", "20"));
-  obs.num_fine_viewpoints = std::stoi(Arg(argc, argv, "--obs-views", "128"));
-  obs.num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const std::uint64_t seed = std::stoull(Arg(argc, argv, "--seed", "1"));
-  std::vector<double> budgets;
-  {
-    std::stringstream ss(Arg(argc, argv, "--budgets", "1,5,20,60"));
-    for (std::string item; std::getline(ss, item, ',');) budgets.push_back(std::stod(item));
+  obs.samples = 20;
+  obs.num_fine_viewpoints = 128;
+  CLI::App app{
+      "bench_pomdp: the project's point-based solver on the POMDP of Table 5.1 at several time budgets "
+      "(bounds, time to a 1% gap); exports the POMDP for SARSOP and the longest run's policy."};
+  app.add_option("--json", json_path, "Write the results as JSON to FILE");
+  app.add_option("--db-cache", cache, "Directory where the recognition database and the observation model are cached")
+      ->capture_default_str();
+  app.add_option("--obs-samples", obs.samples,
+                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
+      ->capture_default_str();
+  app.add_option("--obs-views", obs.num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
+  app.add_option("--budgets", budgets, "Solver time budgets, seconds, comma-separated (S1,S2,...)")
+      ->delimiter(',')
+      ->check(bench::Positive())
+      ->capture_default_str();
+  app.add_option("--pomdp-out", pomdp_out,
+                 "Export the POMDP in Cassandra's .pomdp format to FILE (for `pomdpsol FILE`)");
+  app.add_option("--policy-out", policy_out, "Write the longest run's policy as APPL .policy XML to FILE");
+  app.add_option("--seed", seed, "Seed of the solver")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
   }
+  obs.num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const bench::ActiveSetup setup = bench::LoadActiveSetup(cache, obs);
   const ObservationModel model =
       bench::ProjectModel(setup, OrDie(HypothesisSet::Create({{"handlebottle", YawHypotheses(6)}}), "hypotheses"));
@@ -53,12 +68,12 @@ int main(int argc, char** argv) {
                   {"actions", pomdp.num_actions},
                   {"observations", pomdp.num_observations},
                   {"discount", pomdp.discount}};
-  if (const std::string path = Arg(argc, argv, "--pomdp-out", ""); !path.empty()) {
-    const auto s = WritePomdpFile(pomdp, path);
+  if (!pomdp_out.empty()) {
+    const auto s = WritePomdpFile(pomdp, pomdp_out);
     if (!s.ok()) return std::fprintf(stderr, "bench_pomdp: %s\n", s.ToString().c_str()), 1;
-    auto back = OrDie(ParsePomdpFile(path), "re-reading the export");
-    std::printf("wrote %s (parses back: %d states)\n", path.c_str(), back.num_states);
-    out["pomdp_file"] = path;
+    auto back = OrDie(ParsePomdpFile(pomdp_out), "re-reading the export");
+    std::printf("wrote %s (parses back: %d states)\n", pomdp_out.c_str(), back.num_states);
+    out["pomdp_file"] = pomdp_out;
   }
   json runs = json::array();
   ActivePomdpPolicy longest;
@@ -89,10 +104,10 @@ int main(int argc, char** argv) {
     longest = solved;
   }
   out["runs"] = runs;
-  if (const std::string path = Arg(argc, argv, "--policy-out", ""); !path.empty()) {
-    const auto s = SaveActivePolicy(longest, path);
+  if (!policy_out.empty()) {
+    const auto s = SaveActivePolicy(longest, policy_out);
     if (!s.ok()) return std::fprintf(stderr, "bench_pomdp: %s\n", s.ToString().c_str()), 1;
-    std::printf("wrote %s\n", path.c_str());
+    std::printf("wrote %s\n", policy_out.c_str());
   }
   if (!json_path.empty()) {
     std::ofstream f(json_path);

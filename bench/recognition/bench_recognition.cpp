@@ -18,12 +18,18 @@
 //   --part all         everything else (default).
 // Options: --json FILE, --db-cache DIR (trained databases are cached there),
 //          --smoothing M (surface smoothing radius of the features, metres),
-//          --scenes N (default 50), --quick (fewer queries and scenes),
-//          --tree-seed N (the VP-Tree's k-means seed; one --db-cache per seed).
+//          --scenes N (default 50; 10 with --quick), --quick (fewer queries
+//          and scenes), --tree-seed N (the VP-Tree's k-means seed; one
+//          --db-cache per seed), --scene-offset N, --full-only,
+//          --detections-csv FILE, and RecognizerOptions overrides for
+//          experiments (--threads, --icp-points, --min-support, --no-denoise,
+//          ...). `bench_recognition --help` lists every flag with its default.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <random>
 
 #include "bench_databases.h"
@@ -39,7 +45,6 @@ namespace vantage {
 namespace {
 
 using nlohmann::json;
-using bench::Arg;
 
 // Database options of this run (--smoothing M sets the surface smoothing radius).
 RecognitionDatabaseOptions g_db_options;
@@ -416,46 +421,123 @@ json RunScaling(const std::string& cache_dir, int queries) {
 
 int main(int argc, char** argv) {
   using namespace vantage;
-  const std::string part = Arg(argc, argv, "--part", "all");
-  const std::string json_path = bench::JsonPathFromArgs(argc, argv);
-  const std::string cache = Arg(argc, argv, "--db-cache", "bench-cache");
-  const bool quick = bench::HasFlag(argc, argv, "--quick");
-  const int num_scenes = std::stoi(Arg(argc, argv, "--scenes", quick ? "10" : "50"));
-  const bool all = part == "all";
-  // The VP-Tree's k-means seed (the database cache does not key on it: use
-  // another --db-cache directory per seed).
-  g_db_options.tree.seed = std::stoull(Arg(argc, argv, "--tree-seed", std::to_string(g_db_options.tree.seed)));
-  g_db_options.features.smoothing_radius_m = std::stod(Arg(argc, argv, "--smoothing", std::to_string(FeatureOptions().smoothing_radius_m)));
+  std::string part = "all", json_path, cache = "bench-cache";
+  bool quick = false, full_only = false, no_alternative_flips = false, no_denoise = false, denoise_planar = false;
+  std::optional<int> scenes_flag;
+  int baseline_scenes = 10;
+  auto& ro = g_recognizer_options;
+  auto& alt = ro.pose_alternatives;
+  auto& ver = ro.verification;
+  auto& den = ro.range_denoise;
 
-  g_recognizer_options.icp_max_points = std::stoi(Arg(argc, argv, "--icp-points", std::to_string(g_recognizer_options.icp_max_points)));
-  g_recognizer_options.top_templates = std::stoi(Arg(argc, argv, "--top-templates", std::to_string(g_recognizer_options.top_templates)));
-  g_recognizer_options.icp.shrink_per_iteration = std::stod(Arg(argc, argv, "--icp-shrink", std::to_string(g_recognizer_options.icp.shrink_per_iteration)));
-  g_recognizer_options.icp.max_iterations = std::stoi(Arg(argc, argv, "--icp-iterations", std::to_string(g_recognizer_options.icp.max_iterations)));
-  g_recognizer_options.query_max_keypoints = std::stoi(Arg(argc, argv, "--query-keypoints", std::to_string(g_recognizer_options.query_max_keypoints)));
-  g_recognizer_options.verification.min_support_fraction = std::stod(Arg(argc, argv, "--min-support", std::to_string(g_recognizer_options.verification.min_support_fraction)));
-  g_recognizer_options.verification.occlusion_weight = std::stod(Arg(argc, argv, "--occlusion-weight", std::to_string(g_recognizer_options.verification.occlusion_weight)));
-  g_recognizer_options.verification.max_overlap = std::stod(Arg(argc, argv, "--max-overlap", std::to_string(g_recognizer_options.verification.max_overlap)));
-  g_recognizer_options.verification.max_continuation = std::stod(Arg(argc, argv, "--max-continuation", std::to_string(g_recognizer_options.verification.max_continuation)));
-  g_recognizer_options.verification.continuity_step_m = std::stod(Arg(argc, argv, "--continuity-step", std::to_string(g_recognizer_options.verification.continuity_step_m)));
-  g_recognizer_options.verification.max_table_penetration_m = std::stod(Arg(argc, argv, "--max-penetration", std::to_string(g_recognizer_options.verification.max_table_penetration_m)));
-  {
-    auto& a = g_recognizer_options.pose_alternatives;
-    a.max_alternatives = std::stoi(Arg(argc, argv, "--alternatives", std::to_string(a.max_alternatives)));
-    a.yaw_steps = std::stoi(Arg(argc, argv, "--alternative-yaw-steps", std::to_string(a.yaw_steps)));
-    a.min_gain_fraction = std::stod(Arg(argc, argv, "--alternative-min-gain", std::to_string(a.min_gain_fraction)));
-    a.flips = !bench::HasFlag(argc, argv, "--no-alternative-flips");
+  CLI::App app{
+      "bench_recognition: the static recognition experiments of the dissertation's chapter 4 (Fig. 4.4, "
+      "Fig. 4.5), cluttered tabletop scenes, VP-Tree scaling and PCL's classic pipeline as a baseline."};
+  app.add_option("--part", part,
+                 "confusion (Fig. 4.4), noise (Fig. 4.5), scenes, scaling, baseline (not in all) or all")
+      ->check(CLI::IsMember({"confusion", "noise", "scenes", "scaling", "baseline", "all"}))
+      ->capture_default_str();
+  app.add_option("--json", json_path, "Write the results as JSON to FILE");
+  app.add_option("--db-cache", cache, "Directory where trained databases are cached")->capture_default_str();
+  app.add_flag("--quick", quick, "Fewer queries and scenes");
+  app.add_option("--scenes", scenes_flag, "Cluttered scenes of --part scenes (default: 50, or 10 with --quick)");
+  app.add_option("--scene-offset", g_scene_offset,
+                 "Number the scenes from here (0 = the reported test set; tune parameters on another range)")
+      ->capture_default_str();
+  app.add_flag("--full-only", full_only, "--part scenes: only the whole pipeline (for timing experiments)");
+  app.add_option("--baseline-scenes", baseline_scenes, "Scenes of --part baseline")->capture_default_str();
+  app.add_option("--detections-csv", g_detections_csv,
+                 "Write every detection of every pipeline configuration, how it was counted and its errors, to FILE");
+  const char* db_group = "Database (trained once, then loaded from --db-cache)";
+  app.add_option("--tree-seed", g_db_options.tree.seed,
+                 "The VP-Tree's k-means seed (the cache does not key on it: use another --db-cache per seed)")
+      ->capture_default_str()
+      ->group(db_group);
+  app.add_option("--smoothing", g_db_options.features.smoothing_radius_m,
+                 "Surface smoothing radius of the features, metres (one cached database per value)")
+      ->capture_default_str()
+      ->group(db_group);
+  const char* rec_group = "Recognizer (experiments; the defaults are RecognizerOptions')";
+  app.add_option("--threads", ro.num_threads, "Threads of one recognizer call")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--icp-points", ro.icp_max_points, "Cluster points used by ICP (an even subset)")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--top-templates", ro.top_templates, "Templates per cluster turned into pose hypotheses")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--icp-shrink", ro.icp.shrink_per_iteration, "Factor applied to ICP's inlier distance each iteration")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--icp-iterations", ro.icp.max_iterations, "ICP iterations per hypothesis")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--query-keypoints", ro.query_max_keypoints,
+                 "Keypoints described per cluster (0 = as many as the templates have)")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--min-support", ver.min_support_fraction,
+                 "Verification: least support / rendered pixels of a detection")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--occlusion-weight", ver.occlusion_weight, "Verification: weight w of the occlusion in the score")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--max-overlap", ver.max_overlap,
+                 "Verification: largest overlap of two detections, of the smaller one")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--max-continuation", ver.max_continuation,
+                 "Verification: share of the edges that may continue (1 = test off)")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--continuity-step", ver.continuity_step_m,
+                 "Verification: largest depth step of a smooth surface per 2 pixels, metres")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--max-penetration", ver.max_table_penetration_m,
+                 "Verification: largest depth below the table plane, metres (1e9 = test off)")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--alternatives", alt.max_alternatives, "Turned pose alternatives tried per detection (0 = off)")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--alternative-yaw-steps", alt.yaw_steps,
+                 "Pose alternatives: turns about the object's z axis, 360 deg / N apart (0 = none)")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--alternative-min-gain", alt.min_gain_fraction,
+                 "Pose alternatives: an alternative must explain this fraction of the points more")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_flag("--no-alternative-flips", no_alternative_flips, "Pose alternatives: no 180 deg flips about x and y")
+      ->group(rec_group);
+  app.add_flag("--no-denoise", no_denoise, "Do not measure and smooth the range noise of the queries")
+      ->group(rec_group);
+  app.add_option("--denoise-trigger", den.trigger_sigma_m,
+                 "Smooth only when the estimated range noise exceeds this, metres")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--denoise-target", den.target_sigma_m, "The range noise left after smoothing, metres")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_option("--denoise-max-radius", den.max_radius_m, "Lateral smoothing radius cap, metres")
+      ->capture_default_str()
+      ->group(rec_group);
+  app.add_flag("--denoise-planar", denoise_planar,
+               "Smooth with planes (less variance) rather than paraboloids (keep curvature)")
+      ->group(rec_group);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
   }
-  g_detections_csv = Arg(argc, argv, "--detections-csv", "");
-  g_scene_offset = std::stoi(Arg(argc, argv, "--scene-offset", "0"));
-  {
-    auto& d = g_recognizer_options.range_denoise;
-    d.enabled = !bench::HasFlag(argc, argv, "--no-denoise");
-    d.trigger_sigma_m = std::stod(Arg(argc, argv, "--denoise-trigger", std::to_string(d.trigger_sigma_m)));
-    d.target_sigma_m = std::stod(Arg(argc, argv, "--denoise-target", std::to_string(d.target_sigma_m)));
-    d.max_radius_m = std::stod(Arg(argc, argv, "--denoise-max-radius", std::to_string(d.max_radius_m)));
-    d.quadratic_fit = !bench::HasFlag(argc, argv, "--denoise-planar");
-  }
-  g_recognizer_options.num_threads = std::stoi(Arg(argc, argv, "--threads", std::to_string(g_recognizer_options.num_threads)));
+  const int num_scenes = scenes_flag.value_or(quick ? 10 : 50);
+  const bool all = part == "all";
+  alt.flips = !no_alternative_flips;
+  den.enabled = !no_denoise;
+  den.quadratic_fit = !denoise_planar;
 
   nlohmann::json out;
   out["bench"] = "recognition";
@@ -519,12 +601,11 @@ int main(int argc, char** argv) {
   if (all || part == "scenes") {
     std::printf("\ncluttered scenes (%d)\n", num_scenes);
     // --full-only: just the whole pipeline (for timing experiments).
-    const auto configs = bench::HasFlag(argc, argv, "--full-only") ? std::vector<StageConfig>{kStageConfigs.back()}
-                                                                   : kStageConfigs;
+    const auto configs = full_only ? std::vector<StageConfig>{kStageConfigs.back()} : kStageConfigs;
     out["scenes"] = RunScenes(db, objects, num_scenes, configs);
   }
   if (part == "baseline") {  // not in "all": brute-force matching takes seconds per cluster
-    const int n = std::stoi(Arg(argc, argv, "--baseline-scenes", "10"));
+    const int n = baseline_scenes;
     std::printf("\nbaseline: PCL's classic pipeline (no VP-Tree) against the VP-Tree, %d scenes\n", n);
     out["baseline"] = RunScenes(db, objects, n, kBaselineConfigs);
   }

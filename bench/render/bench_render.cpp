@@ -7,7 +7,8 @@
 //  2. The particle-filter case: move one object, commit, render 160x120,
 //     1,000 poses, on 1 thread and on 2 threads (one scene per thread).
 //
-// Usage: bench_render [--json FILE] [--quick]
+// Usage: bench_render [--json FILE] [--quick]   (--help lists the flags)
+#include <CLI/CLI.hpp>
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
 #include <xmmintrin.h>
@@ -163,8 +164,18 @@ void BareRender(RTCScene scene, const PinholeCamera& cam, const Pose3& X_WC, Mod
 
 int main(int argc, char** argv) {
   using namespace vantage;
-  const bool quick = bench::HasFlag(argc, argv, "--quick");
-  const std::string json_path = bench::JsonPathFromArgs(argc, argv);
+  bool quick = false;
+  std::string json_path;
+  CLI::App app{
+      "bench_render: depth rendering throughput of Vantage's renderer against a bare Embree loop over the "
+      "same rays and scene (640x480 full frames and the 160x120 particle-filter case, 1 and 2 threads)."};
+  app.add_option("--json", json_path, "Write the results as JSON to FILE");
+  app.add_flag("--quick", quick, "Fewer repeats (5 instead of 40) and particle poses (200 instead of 1000)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
   const int repeats = quick ? 5 : 40;
   const int particle_poses = quick ? 200 : 1000;
 
