@@ -33,3 +33,14 @@ if(VANTAGE_BUILD_TESTS)
   set_tests_properties(bench_flags PROPERTIES TIMEOUT 60)
 endif()
 
+# Observe / NextBestView in the session service over the SQLite store and memory:.
+add_executable(bench_session session/bench_session.cpp)
+target_link_libraries(bench_session PRIVATE vantage_session_service vantage_sim vantage_bench_util CLI11::CLI11)
+
+# Push rollouts per second (1 and 2 workers) against a bare Bullet loop; NextBestPush.
+add_executable(bench_rollouts rollouts/bench_rollouts.cpp)
+target_link_libraries(bench_rollouts PRIVATE vantage_interactive vantage_active vantage_bench_util CLI11::CLI11)
+
+# Fig. 6.10: pose error per push, information gain against the heuristic and random pushes.
+add_executable(bench_interactive interactive/bench_interactive.cpp)
+target_link_libraries(bench_interactive PRIVATE vantage_interactive vantage_demo_world vantage_active vantage_bench_util CLI11::CLI11)

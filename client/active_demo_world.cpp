@@ -34,4 +34,38 @@ Result<ActiveDemoWorld> MakeActiveDemoWorld(const ObjectDatabase& objects, const
   return w;
 }
 
+std::uint64_t InteractiveDemoWorld::NoiseSeed(int step) const {
+  return DeriveSeed(seed, 2000 + static_cast<std::uint64_t>(step));
+}
+
+Scene InteractiveDemoWorld::Others() const {
+  Scene s = scene;
+  s.objects.erase(s.objects.begin() + target);
+  return s;
+}
+
+Result<InteractiveDemoWorld> MakeInteractiveDemoWorld(const ObjectDatabase& objects, std::uint64_t seed, int clutter) {
+  InteractiveDemoWorld w;
+  w.seed = seed;
+  RandomEngine rng = MakeEngine(seed, 0x1d3e);
+  const double azimuth = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);
+  const double yaw = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);
+  SceneGeneratorOptions go;
+  go.seed = seed;
+  go.num_objects = clutter;
+  go.table.length_m = 1.2;
+  go.table.width_m = 0.9;
+  go.candidates = {"bottles", "cups", "vases", "bathroomkit", "brush", "glasses", "heavyranch", "spraybottle", "apples"};
+  go.target = TargetPlacement{"impactwrench", 0, 0, yaw, false};
+  go.occluders.count = 2;
+  go.occluders.view_azimuth_rad = azimuth;
+  go.occluders.models = {"bathroomkit", "vases", "spraybottle", "bottles"};
+  VANTAGE_ASSIGN_OR_RETURN(w.scene, GenerateScene(objects, go));
+  w.target = w.scene.TargetIndex();
+  w.X_WC = CameraLookingAt(Vec3(0, 0, 0.05), 1.0, azimuth, 35 * kPi / 180);
+  w.noise.kind = NoiseKind::kStructuredLight;
+  w.noise.max_incidence_rad = 1.35;
+  return w;
+}
+
 }  // namespace vantage::client

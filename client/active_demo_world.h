@@ -37,4 +37,21 @@ struct ActiveDemoWorld {
 
 Result<ActiveDemoWorld> MakeActiveDemoWorld(const ObjectDatabase& objects, const ActiveDemoWorldOptions& options);
 
+// The world of `vantage interactive-demo` and bench/interactive (Fig. 6.10):
+// the impact wrench at a random yaw in the middle of a 1.2 x 0.9 m table, two
+// occluders between it and the camera, clutter around; the camera fixed 1 m
+// from the table centre at 35° elevation, at a random azimuth. Seeded.
+struct InteractiveDemoWorld {
+  Scene scene;
+  int target = -1;       // index of the wrench in scene.objects
+  Pose3 X_WC;            // the fixed camera
+  NoiseOptions noise;    // structured light, grazing dropout
+  std::uint64_t NoiseSeed(int step) const;
+  std::uint64_t seed = 0;
+  // The scene without the target: the scene model a client knows.
+  Scene Others() const;
+};
+Result<InteractiveDemoWorld> MakeInteractiveDemoWorld(const ObjectDatabase& objects, std::uint64_t seed,
+                                                      int clutter = 6);
+
 }  // namespace vantage::client

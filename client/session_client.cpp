@@ -61,6 +61,15 @@ grpc::Status SessionClient::NextBestView(const std::string& session_id, v1::Next
   return stub_->NextBestView(&context, request, response);
 }
 
+grpc::Status SessionClient::NextBestPush(const std::string& session_id, v1::NextBestPushResponse* response,
+                                         Timeout timeout) {
+  grpc::ClientContext context;
+  SetDeadline(&context, timeout);
+  v1::NextBestPushRequest request;
+  request.set_session_id(session_id);
+  return stub_->NextBestPush(&context, request, response);
+}
+
 grpc::Status SessionClient::GetBelief(const std::string& session_id, v1::GetBeliefResponse* response, int object_id,
                                       Timeout timeout) {
   grpc::ClientContext context;

@@ -46,6 +46,9 @@ class SessionClient {
                               v1::ObserveResponse* response, Timeout timeout = Timeout(0));
   grpc::Status NextBestView(const std::string& session_id, v1::NextBestViewResponse* response,
                             Timeout timeout = Timeout(0));
+  // INTERACTIVE sessions: the push to execute next.
+  grpc::Status NextBestPush(const std::string& session_id, v1::NextBestPushResponse* response,
+                            Timeout timeout = Timeout(0));
   // object_id 0 = every object.
   grpc::Status GetBelief(const std::string& session_id, v1::GetBeliefResponse* response, int object_id = 0,
                          Timeout timeout = Timeout(0));

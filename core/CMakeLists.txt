@@ -16,7 +16,8 @@ target_link_libraries(vantage_mesh PUBLIC vantage_geometry PRIVATE assimp::assim
 add_library(vantage_render render/depth_image.cpp render/renderer.cpp render/noise.cpp render/image_io.cpp render/draw.cpp)
 target_link_libraries(vantage_render PUBLIC vantage_mesh PRIVATE embree PNG::PNG)
 
-add_library(vantage_sim sim/scene.cpp sim/physics_world.cpp sim/scene_generator.cpp sim/scene_renderer.cpp)
+add_library(vantage_sim sim/scene.cpp sim/physics_world.cpp sim/scene_generator.cpp sim/scene_renderer.cpp
+                        sim/convex_hull.cpp)
 target_include_directories(vantage_sim PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(vantage_sim PUBLIC vantage_render PRIVATE ${BULLET_LIBRARIES} nlohmann_json::nlohmann_json)
 
@@ -39,6 +40,9 @@ add_library(vantage_active active/hypotheses.cpp active/occlusion.cpp active/pla
             active/observation_model.cpp active/policies.cpp active/active_pomdp.cpp active/active_session.cpp
             active/detector_sensor.cpp active/scene_observation.cpp)
 target_link_libraries(vantage_active PUBLIC vantage_recognition vantage_pomdp)
+
+# interactive/: the particle filter, rollouts and push planning (ch. 6.4); its own CMakeLists.
+add_subdirectory(interactive)
 
 # learning/: max-margin greedy policies in a 2D grid world (ch. 6.3); its own CMakeLists.
 add_subdirectory(learning)

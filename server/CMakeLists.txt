@@ -21,10 +21,10 @@ target_link_libraries(vantage_session_store PUBLIC vantage_common PRIVATE SQLite
 
 # The session service: per-mode sessions (active_mode), their registry over
 # the store, the shared planning models, the remote classifier, the RPCs.
-add_library(vantage_session_service session_service.cpp session_mode.cpp active_mode.cpp planning_cache.cpp
-            remote_classifier.cpp session_registry.cpp)
+add_library(vantage_session_service session_service.cpp session_mode.cpp active_mode.cpp interactive_mode.cpp
+            planning_cache.cpp remote_classifier.cpp session_registry.cpp)
 target_link_libraries(vantage_session_service
-  PUBLIC vantage_recognition_service vantage_session_store vantage_active vantage_proto gRPC::grpc++
+  PUBLIC vantage_recognition_service vantage_session_store vantage_active vantage_interactive vantage_proto gRPC::grpc++
   PRIVATE spdlog::spdlog)
 
 add_executable(vantage-session session_main.cpp)

@@ -25,6 +25,8 @@ Status SizeMismatch(const std::string& field, std::size_t bytes, const PinholeCa
 
 }  // namespace
 
+constexpr double kMaxCoordinate_m = 1e4;  // 10 km: a pose farther away is a bug, not a robot
+
 std::string Num(double v) {
   std::ostringstream s;
   s << v;
@@ -62,6 +64,10 @@ Status DecodeCameraPose(const v1::Pose& p, const std::string& field, Pose3* X_WC
   if (!p.child_frame().empty() && p.child_frame() != "camera")
     return InvalidArgument(field + ".child_frame is '" + p.child_frame() +
                            "'; X_WC is the pose of the camera, child_frame 'camera' (or empty)");
+  return DecodePose(p, field, X_WC, world_frame);
+}
+
+Status DecodePose(const v1::Pose& p, const std::string& field, Pose3* X, std::string* parent_frame) {
   const auto& t = p.translation_m();
   const auto& q = p.rotation();
   for (double v : {t.x(), t.y(), t.z()})
@@ -69,8 +75,12 @@ Status DecodeCameraPose(const v1::Pose& p, const std::string& field, Pose3* X_WC
   const double n = std::sqrt(q.w() * q.w() + q.x() * q.x() + q.y() * q.y() + q.z() * q.z());
   if (!(std::abs(n - 1.0) < 1e-3))
     return InvalidArgument(field + ".rotation must be a unit quaternion (w, x, y, z); its norm is " + Num(n));
-  *X_WC = MakePose(Quat(q.w() / n, q.x() / n, q.y() / n, q.z() / n), Vec3(t.x(), t.y(), t.z()));
-  *world_frame = p.parent_frame().empty() ? "world" : p.parent_frame();
+  for (double v : {t.x(), t.y(), t.z()})
+    if (std::abs(v) > kMaxCoordinate_m)
+      return InvalidArgument(field + ".translation_m must be within " + Num(kMaxCoordinate_m) + " m of the origin (got " +
+                             Num(v) + ")");
+  *X = MakePose(Quat(q.w() / n, q.x() / n, q.y() / n, q.z() / n), Vec3(t.x(), t.y(), t.z()));
+  *parent_frame = p.parent_frame().empty() ? "world" : p.parent_frame();
   return Status::Ok();
 }
 

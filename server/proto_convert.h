@@ -26,6 +26,9 @@ Status DecodeIntrinsics(const v1::CameraIntrinsics& in, const std::string& field
 // if empty). Translation finite, rotation a unit quaternion (to 1e-3, then
 // normalised).
 Status DecodeCameraPose(const v1::Pose& p, const std::string& field, Pose3* X_WC, std::string* world_frame);
+// Any pose X_parent_child (the child frame is not checked); positions beyond
+// 10 km from the origin are INVALID_ARGUMENT.
+Status DecodePose(const v1::Pose& p, const std::string& field, Pose3* X, std::string* parent_frame);
 // A depth image with intrinsics (required) and data; `field` is the message's
 // name ("depth_image").
 Status DecodeDepthImage(const v1::DepthImage& in, const std::string& field, std::size_t max_pixels,

@@ -56,6 +56,7 @@ struct Flags {
   std::string session_store;  // default: sqlite:<cache dir>/sessions.db, memory: without a cache dir
   int max_sessions = 64;
   double recognition_check_s = 2;
+  int rollout_workers = 0;  // 0 = --threads
   int max_message_mb = 64;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::string log_level = "info";
@@ -155,6 +156,7 @@ int Run(const Flags& flags) {
   so.registry.idle_timeout_s = flags.session_idle_timeout_s;
   so.planning.solve_seconds = flags.pomdp_seconds;
   so.cache_dir = flags.cache_dir;
+  so.rollout_workers = flags.rollout_workers > 0 ? flags.rollout_workers : flags.threads;
   if (Status st = so.Validate(); !st.ok()) {
     spdlog::error("{}", st.message());
     return 2;
@@ -321,6 +323,9 @@ int main(int argc, char** argv) {
   app.add_option("--session-store", f.session_store,
                  "Where sessions are kept: sqlite:PATH (survives restarts and crashes) or memory: (default: "
                  "sqlite:<cache dir>/sessions.db; memory: when there is no cache dir)");
+  app.add_option("--rollout-workers", f.rollout_workers,
+                 "Threads that roll out candidate pushes of INTERACTIVE sessions (0 = --threads)")
+      ->capture_default_str();
   app.add_option("--recognition-check-s", f.recognition_check_s,
                  "How often the recognition server's health is checked once serving, seconds")
       ->capture_default_str();

@@ -9,6 +9,11 @@ Status ModeSession::NextBestView(v1::NextBestViewResponse*) {
                             v1::SessionMode_Name(mode()));
 }
 
+Status ModeSession::NextBestPush(const v1::NextBestPushRequest&, const CallContext&, v1::NextBestPushResponse*) {
+  return FailedPrecondition("NextBestPush is for INTERACTIVE sessions; this session is " +
+                            v1::SessionMode_Name(mode()));
+}
+
 Status DecodeViewInput(const v1::ObserveRequest& request, std::size_t max_pixels, ViewInput* out) {
   const v1::Pose* pose = nullptr;
   std::string pose_field;

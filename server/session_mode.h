@@ -35,6 +35,8 @@ class ModeSession {
   virtual Status Observe(const v1::ObserveRequest& request, const CallContext& call,
                          v1::ObserveResponse* response) = 0;
   virtual Status NextBestView(v1::NextBestViewResponse* response);  // FAILED_PRECONDITION unless overridden
+  virtual Status NextBestPush(const v1::NextBestPushRequest& request, const CallContext& call,
+                              v1::NextBestPushResponse* response);  // FAILED_PRECONDITION unless overridden
   virtual Status GetBelief(const v1::GetBeliefRequest& request, v1::GetBeliefResponse* response) const = 0;
   // The mode's part of ListSessions.
   virtual void Describe(v1::SessionInfo* info) const = 0;

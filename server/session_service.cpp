@@ -25,6 +25,9 @@ Status SessionServiceOptions::Validate() const {
   VANTAGE_RETURN_IF_ERROR(planning.Validate());
   if (max_hypotheses < 2) return InvalidArgument("max_hypotheses must be >= 2");
   if (max_cached_models < 1) return InvalidArgument("max_cached_models must be >= 1");
+  if (rollout_workers < 1 || rollout_workers > 256) return InvalidArgument("--rollout-workers must be in 1..256");
+  if (max_particles < 1 || max_candidates < 1) return InvalidArgument("max_particles and max_candidates must be >= 1");
+  VANTAGE_RETURN_IF_ERROR(interactive.Validate());
   return session.Validate();
 }
 
@@ -33,12 +36,14 @@ struct SessionServiceImpl::Ready {
   std::shared_ptr<const SessionBackend> backend;
   std::unique_ptr<PlanningCache> planning;
   ActiveBackend active;
+  InteractiveBackend interactive;
 };
 
 SessionServiceImpl::SessionServiceImpl(const SessionServiceOptions& options, SessionMetrics* metrics,
                                        std::unique_ptr<SessionStore> store, WallClock clock)
     : options_(options),
       metrics_(metrics),
+      rollout_pool_(options.rollout_workers),
       registry_(std::move(store), options.registry, std::move(clock), std::random_device{}()) {
   reaper_ = std::thread([this] { ReaperLoop(); });
 }
@@ -68,6 +73,14 @@ Status SessionServiceImpl::SetBackend(std::shared_ptr<const SessionBackend> back
   a.session = options_.session;
   a.max_hypotheses = options_.max_hypotheses;
   a.max_pixels = options_.max_message_bytes / 2;  // the smallest encoding: 2 bytes per pixel
+  InteractiveBackend& i = ready->interactive;
+  i.db = backend->db;
+  i.pool = &rollout_pool_;
+  i.defaults = options_.interactive;
+  i.defaults.segmentation = backend->db->recognizer->options().segmentation;
+  i.max_particles = options_.max_particles;
+  i.max_candidates = options_.max_candidates;
+  i.max_pixels = a.max_pixels;
   ready->backend = std::move(backend);
   std::shared_ptr<const Ready> shared = std::move(ready);
   registry_.SetRebuild([this, shared](const SessionRecord& record) -> Result<std::unique_ptr<ModeSession>> {
@@ -108,9 +121,9 @@ Result<std::unique_ptr<ModeSession>> SessionServiceImpl::MakeSession(const Ready
     case v1::SESSION_MODE_ACTIVE:
       return CreateActiveSession(ready.active, request, response);
     case v1::SESSION_MODE_INTERACTIVE:
-      return Unimplemented("mode SESSION_MODE_INTERACTIVE is reserved and not implemented yet; use SESSION_MODE_ACTIVE");
+      return CreateInteractiveSession(ready.interactive, request, response);
     case v1::SESSION_MODE_UNSPECIFIED:
-      return InvalidArgument("mode is SESSION_MODE_UNSPECIFIED; set SESSION_MODE_ACTIVE");
+      return InvalidArgument("mode is SESSION_MODE_UNSPECIFIED; set SESSION_MODE_ACTIVE or SESSION_MODE_INTERACTIVE");
     default:
       return InvalidArgument("mode " + std::to_string(request.mode()) + " is not a SessionMode");
   }
@@ -181,6 +194,24 @@ grpc::Status SessionServiceImpl::NextBestView(grpc::ServerContext*, const v1::Ne
       spdlog::info("session {}: object {} decided: {} (p = {:.2f})", live->id, d.object_id(), d.hypothesis(),
                    d.probability());
     response->set_total_ms(rpc.elapsed_ms());
+    return Status::Ok();
+  });
+}
+
+grpc::Status SessionServiceImpl::NextBestPush(grpc::ServerContext* context, const v1::NextBestPushRequest* request,
+                                              v1::NextBestPushResponse* response) {
+  return ServeRpc("NextBestPush", metrics_, [&](RpcScope& rpc) -> Status {
+    if (!Backend()) return Unavailable();
+    VANTAGE_ASSIGN_OR_RETURN(auto live, registry_.Find(request->session_id()));
+    const CallContext call = MakeCall(context, "during the push rollouts");
+    std::int64_t version = 0;
+    VANTAGE_RETURN_IF_ERROR(registry_.Change(
+        *live, [&](ModeSession& s) { return s.NextBestPush(*request, call, response); }, &version));
+    response->set_session_version(static_cast<std::uint64_t>(version));
+    response->set_total_ms(rpc.elapsed_ms());
+    spdlog::info("NextBestPush {}: {} of {} candidates rolled out{} in {:.1f} ms", live->id, response->evaluated(),
+                 response->ranked_size(), response->partial() ? " (partial: the deadline came first)" : "",
+                 response->total_ms());
     return Status::Ok();
   });
 }

@@ -5,6 +5,8 @@
 // under the session's lock, and lets the registry commit the change before
 // answering. Every RPC runs in an RpcScope (timing, metrics, exceptions, the
 // one status mapping). Until SetBackend is called every RPC is UNAVAILABLE.
+// INTERACTIVE sessions' push rollouts run on one worker pool the sessions
+// share (a NextBestPush uses all of it; calls on other sessions wait their turn).
 // A reaper thread expires idle sessions.
 #include <grpcpp/grpcpp.h>
 
@@ -18,7 +20,9 @@
 #include "core/active/active_session.h"
 #include "core/active/detector_sensor.h"
 #include "core/active/observation_model.h"
+#include "core/common/worker_pool.h"
 #include "server/active_mode.h"
+#include "server/interactive_mode.h"
 #include "server/database_loader.h"
 #include "server/metrics.h"
 #include "server/planning_cache.h"
@@ -42,6 +46,10 @@ struct SessionServiceOptions {
   ActiveSessionOptions session;               // per session; its seed is the request's
   int max_hypotheses = 512;                   // per session (RESOURCE_EXHAUSTED beyond)
   int max_cached_models = 16;                 // observation models kept for reuse (unused ones are evicted)
+  InteractiveOptions interactive;             // INTERACTIVE sessions' defaults (a request overrides some)
+  int rollout_workers = 2;                    // threads of the push rollouts, shared by all sessions
+  int max_particles = 2000;                   // per INTERACTIVE session (RESOURCE_EXHAUSTED beyond)
+  int max_candidates = 256;                   // pushes per NextBestPush (RESOURCE_EXHAUSTED beyond)
   Status Validate() const;
 };
 
@@ -67,6 +75,8 @@ class SessionServiceImpl final : public v1::SessionService::Service {
                             v1::NextBestViewResponse* response) override;
   grpc::Status GetBelief(grpc::ServerContext* context, const v1::GetBeliefRequest* request,
                          v1::GetBeliefResponse* response) override;
+  grpc::Status NextBestPush(grpc::ServerContext* context, const v1::NextBestPushRequest* request,
+                            v1::NextBestPushResponse* response) override;
   grpc::Status CloseSession(grpc::ServerContext* context, const v1::CloseSessionRequest* request,
                             v1::CloseSessionResponse* response) override;
   grpc::Status ListSessions(grpc::ServerContext* context, const v1::ListSessionsRequest* request,
@@ -87,6 +97,7 @@ class SessionServiceImpl final : public v1::SessionService::Service {
 
   SessionServiceOptions options_;
   SessionMetrics* metrics_;
+  WorkerPool rollout_pool_;
   SessionRegistry registry_;
 
   mutable std::mutex ready_mutex_;

@@ -14,7 +14,7 @@ vantage_test(status_mapping_test SOURCES status_mapping_test.cpp LIBS vantage_re
 # Integration test of vantage-session with vantage-recognition: both binaries
 # as subprocesses on loopback, a whole active episode on a simulated scene.
 add_executable(session_server_test session_server_test.cpp)
-target_link_libraries(session_server_test PRIVATE vantage_session_client vantage_demo_world vantage_sim nlohmann_json::nlohmann_json
+target_link_libraries(session_server_test PRIVATE vantage_session_client vantage_demo_world vantage_interactive vantage_sim nlohmann_json::nlohmann_json
                       GTest::gtest GTest::gtest_main)
 add_dependencies(session_server_test vantage-recognition vantage-session)
 add_test(NAME session_server COMMAND session_server_test)

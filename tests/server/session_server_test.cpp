@@ -30,6 +30,7 @@
 #include "core/common/random.h"
 #include "core/mesh/mesh_io.h"
 #include "core/sim/scene_generator.h"
+#include "core/interactive/rollout_world.h"
 #include "core/sim/scene_renderer.h"
 #include "proto/grpc_code_name.h"
 #include "tests/server/server_process.h"
@@ -121,6 +122,11 @@ std::vector<std::uint16_t> RenderMm(const Pose3& X_WC, std::uint64_t noise_seed)
   for (size_t i = 0; i < mm.size(); ++i)
     mm[i] = static_cast<std::uint16_t>(std::lround(out->depth.depth_m[i] * 1000.0));
   return mm;
+}
+
+void SetPoseProto(const Pose3& X, v1::Pose* out) {
+  *out = ToProto(X);
+  out->set_child_frame("object");
 }
 
 v1::ObserveRequest Observation(const std::string& session, const Pose3& X_WC, std::uint64_t noise_seed) {
@@ -323,7 +329,7 @@ TEST_F(SessionServers, BadSessionRequestsAreRejectedNamingTheField) {
   ASSERT_TRUE(client_->ListSessions(&before, seconds(5)).ok());
   const std::vector<BadCase> cases = {
       {"no mode", C::INVALID_ARGUMENT, "mode", create([](auto& r) { r.clear_mode(); })},
-      {"interactive mode", C::UNIMPLEMENTED, "SESSION_MODE_INTERACTIVE",
+      {"interactive mode without its settings", C::INVALID_ARGUMENT, "interactive.target_model",
        create([](auto& r) { r.set_mode(v1::SESSION_MODE_INTERACTIVE); })},
       {"no class", C::INVALID_ARGUMENT, "classes_of_interest", create([](auto& r) { r.clear_classes_of_interest(); })},
       {"unknown class", C::NOT_FOUND, "classes_of_interest[1].model",
@@ -933,6 +939,232 @@ TEST_F(SessionServers, FollowsTheRecognitionServerDownAndBackUp) {
   const grpc::Status up = c->Observe(Observation(id, w.X_WC0, 9), &observed, seconds(60));
   EXPECT_TRUE(up.ok()) << Describe(up);
   EXPECT_NE(server.log().find("answers again"), std::string::npos) << server.log();
+}
+
+// --- Interactive sessions ----------------------------------------------------
+
+// The handlebottle hidden behind a vase, the camera fixed; the others as the
+// scene model the client knows.
+struct PushWorld {
+  Scene truth;
+  int target = 0;
+  Pose3 X_WC;
+};
+
+const PushWorld& ThePushWorld() {
+  static const PushWorld* w = [] {
+    auto* p = new PushWorld;
+    p->truth.table.length_m = 1.0;
+    p->truth.table.width_m = 0.8;
+    p->truth.objects.push_back({"handlebottle", MakePose(Mat3::Identity(), Vec3(0, 0, 0)), ObjectRole::kTarget});
+    p->truth.objects.push_back({"vases", MakePose(Mat3::Identity(), Vec3(0.17, 0.02, 0)), ObjectRole::kOccluder});
+    p->truth.objects.push_back({"bottles", MakePose(Mat3::Identity(), Vec3(-0.05, 0.22, 0)), ObjectRole::kClutter});
+    p->X_WC = LookAt(Vec3(0.95, 0.05, 0.40), Vec3(0, 0, 0.1));
+    return p;
+  }();
+  return *w;
+}
+
+v1::SceneModel SceneModelOf(const Scene& s) {
+  v1::SceneModel m;
+  for (size_t i = 1; i < s.objects.size(); ++i) {
+    auto* o = m.add_objects();
+    o->set_model(s.objects[i].model);
+    SetPoseProto(s.objects[i].X_WO, o->mutable_x_wo());
+  }
+  m.set_table_length_m(s.table.length_m);
+  m.set_table_width_m(s.table.width_m);
+  return m;
+}
+
+v1::CreateSessionRequest InteractiveRequest(std::uint64_t seed = 5) {
+  v1::CreateSessionRequest r;
+  r.set_mode(v1::SESSION_MODE_INTERACTIVE);
+  r.set_seed(seed);
+  auto* in = r.mutable_interactive();
+  in->set_target_model("handlebottle");
+  *in->mutable_scene_model() = SceneModelOf(ThePushWorld().truth);
+  in->set_particles(100);
+  in->set_candidates(8);
+  return r;
+}
+
+v1::ObserveRequest PushView(const std::string& id, const Scene& scene, const v1::Push* executed) {
+  World& w = TheWorld();
+  auto renderer = std::move(SceneRenderer::Create(scene, w.objects)).value();
+  auto out = renderer->Render(w.camera, ThePushWorld().X_WC, {});
+  std::vector<std::uint16_t> mm(out->depth.depth_m.size());
+  for (size_t i = 0; i < mm.size(); ++i) mm[i] = static_cast<std::uint16_t>(std::lround(out->depth.depth_m[i] * 1000));
+  v1::ObserveRequest r;
+  r.set_session_id(id);
+  *r.mutable_depth_image() = client::MakeDepthImageMm(mm, Intrinsics(w.camera));
+  *r.mutable_depth_image()->mutable_x_wc() = ToProto(ThePushWorld().X_WC);
+  if (executed) {
+    *r.mutable_executed_push() = *executed;
+    *r.mutable_scene_model() = SceneModelOf(scene);
+  }
+  return r;
+}
+
+// Executes a push on the truth (the real shapes) and returns the scene after it.
+Scene Execute(const Scene& scene, const v1::Push& p) {
+  RolloutOptions o;
+  o.physics.single_hull = false;
+  auto world = std::move(RolloutWorld::Create(scene, 0, TheWorld().objects, o)).value();
+  PushAction a;
+  a.contact_W = Vec3(p.contact_w_m().x(), p.contact_w_m().y(), p.contact_w_m().z());
+  a.direction_W = Vec3(p.direction_w().x(), p.direction_w().y(), p.direction_w().z());
+  a.force_n = p.force_n();
+  a.duration_s = p.duration_s();
+  auto r = world->Run(scene.objects[0].X_WO, a);
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  Scene after = scene;
+  for (size_t i = 0; i < after.objects.size(); ++i) after.objects[i].X_WO = r->X_WO_objects_after[i];
+  return after;
+}
+
+// A push episode: Observe, then NextBestPush → execute → Observe, `pushes`
+// times; kill -9 after push `kill_after` (−1: never) and restart.
+std::vector<std::string> PushEpisode(std::unique_ptr<ServerProcess>& server, const std::vector<std::string>& args,
+                                     const std::string& name, int pushes, int kill_after, v1::GetBeliefResponse* last) {
+  auto c = SessionClient::Connect(server->address());
+  EXPECT_TRUE(c->WaitForServing(seconds(120)).ok()) << server->log();
+  v1::CreateSessionResponse created;
+  grpc::Status st = c->CreateSession(InteractiveRequest(), &created, seconds(60));
+  EXPECT_TRUE(st.ok()) << Describe(st);
+  EXPECT_EQ(created.rollout_world(), "scene model");
+  const std::string id = created.session_id();
+  Scene scene = ThePushWorld().truth;
+  v1::ObserveResponse observed;
+  st = c->Observe(PushView(id, scene, nullptr), &observed, seconds(60));
+  EXPECT_TRUE(st.ok()) << Describe(st);
+  std::vector<std::string> chosen;
+  for (int k = 0; k < pushes; ++k) {
+    v1::NextBestPushResponse next;
+    st = c->NextBestPush(id, &next, seconds(60));
+    if (!st.ok()) {
+      ADD_FAILURE() << "push " << k << ": " << Describe(st) << "\n" << server->log();
+      break;
+    }
+    EXPECT_FALSE(next.partial());
+    EXPECT_EQ(next.evaluated(), 8u);
+    EXPECT_EQ(next.ranked_size(), 8);
+    chosen.push_back(next.push().SerializeAsString());
+    scene = Execute(scene, next.push());
+    if (k == kill_after) {
+      EXPECT_EQ(server->Kill(), 128 + SIGKILL);
+      server = std::make_unique<ServerProcess>(Env("VANTAGE_SESSION_SERVER"), args, TheWorld().dir, name + "-again");
+      c = SessionClient::Connect(server->address());
+      EXPECT_TRUE(c->WaitForServing(seconds(120)).ok()) << server->log();
+    }
+    v1::ObserveResponse after;
+    const v1::Push executed = next.push();
+    st = c->Observe(PushView(id, scene, &executed), &after, seconds(60));
+    EXPECT_TRUE(st.ok()) << Describe(st);
+    EXPECT_EQ(after.target().pushes(), static_cast<std::uint32_t>(k + 1));
+  }
+  if (last) EXPECT_TRUE(c->GetBelief(id, last, 0, seconds(10)).ok());
+  return chosen;
+}
+
+TEST_F(SessionServers, AnInteractiveEpisodeSurvivesAKillAndChoosesTheSamePushes) {
+  const auto plain_args = SessionArgs({}, "push-none");
+  auto plain = std::make_unique<ServerProcess>(Env("VANTAGE_SESSION_SERVER"), plain_args, TheWorld().dir, "push-none");
+  v1::GetBeliefResponse reference_belief;
+  const auto reference = PushEpisode(plain, plain_args, "push-none", 3, -1, &reference_belief);
+  ASSERT_EQ(reference.size(), 3u);
+  const v1::TargetBelief& t = reference_belief.target();
+  EXPECT_EQ(t.particles(), 100u);
+  EXPECT_EQ(t.pushes(), 3u);
+  EXPECT_EQ(t.covariance_size(), 36);
+  EXPECT_GT(t.samples_size(), 0);
+  const auto& p = t.mean_x_wo().translation_m();
+  std::printf("after 3 pushes: mean (%.3f, %.3f, %.3f) m, sd %.3f m / %.1f deg, ESS %.1f\n", p.x(), p.y(), p.z(),
+              t.position_sd_m(), t.rotation_sd_rad() * 180 / kPi, t.effective_sample_size());
+  const auto args = SessionArgs({}, "push-kill");
+  auto server = std::make_unique<ServerProcess>(Env("VANTAGE_SESSION_SERVER"), args, TheWorld().dir, "push-kill");
+  v1::GetBeliefResponse belief;
+  const auto chosen = PushEpisode(server, args, "push-kill", 3, 0, &belief);
+  EXPECT_EQ(chosen, reference);
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(belief.target(), reference_belief.target()))
+      << belief.target().DebugString() << "\nvs\n" << reference_belief.target().DebugString();
+}
+
+TEST_F(SessionServers, BadInteractiveRequestsNameTheFieldAndChangeNothing) {
+  const auto args = SessionArgs({}, "push-bad");
+  ServerProcess server(Env("VANTAGE_SESSION_SERVER"), args, TheWorld().dir, "push-bad");
+  auto c = SessionClient::Connect(server.address());
+  ASSERT_TRUE(c->WaitForServing(seconds(120)).ok()) << server.log();
+  auto create = [&](std::function<void(v1::CreateSessionRequest&)> change) {
+    v1::CreateSessionRequest r = InteractiveRequest();
+    change(r);
+    v1::CreateSessionResponse res;
+    return c->CreateSession(r, &res, seconds(30));
+  };
+  std::vector<BadCase> bad = {
+      {"no target", C::INVALID_ARGUMENT, "interactive.target_model",
+       [&] { return create([](auto& r) { r.mutable_interactive()->clear_target_model(); }); }},
+      {"unknown target", C::NOT_FOUND, "interactive.target_model",
+       [&] { return create([](auto& r) { r.mutable_interactive()->set_target_model("anvil"); }); }},
+      {"too many particles", C::RESOURCE_EXHAUSTED, "interactive.particles",
+       [&] { return create([](auto& r) { r.mutable_interactive()->set_particles(100000); }); }},
+      {"too many candidates", C::RESOURCE_EXHAUSTED, "interactive.candidates",
+       [&] { return create([](auto& r) { r.mutable_interactive()->set_candidates(100000); }); }},
+      {"NaN pose in the scene model", C::INVALID_ARGUMENT, "scene_model.objects[0].X_WO",
+       [&] {
+         return create([](auto& r) {
+           r.mutable_interactive()->mutable_scene_model()->mutable_objects(0)->mutable_x_wo()->mutable_translation_m()->set_x(NAN);
+         });
+       }},
+      {"negative force", C::INVALID_ARGUMENT, "interactive.pusher.force_n",
+       [&] { return create([](auto& r) { r.mutable_interactive()->mutable_pusher()->set_force_n(-1); }); }},
+  };
+  CheckBadCases(bad, [](const std::string&) {});
+  v1::CreateSessionResponse created;
+  ASSERT_TRUE(c->CreateSession(InteractiveRequest(), &created, seconds(30)).ok());
+  const std::string id = created.session_id();
+  v1::NextBestPushResponse next;
+  EXPECT_EQ(c->NextBestPush(id, &next, seconds(10)).error_code(), C::FAILED_PRECONDITION);  // no view yet
+  v1::ObserveResponse observed;
+  ASSERT_TRUE(c->Observe(PushView(id, ThePushWorld().truth, nullptr), &observed, seconds(60)).ok());
+  const v1::GetBeliefResponse before = Belief(id, c.get());
+  auto observe = [&](std::function<void(v1::ObserveRequest&)> change) {
+    v1::ObserveRequest r = PushView(id, ThePushWorld().truth, nullptr);
+    change(r);
+    v1::ObserveResponse res;
+    return c->Observe(r, &res, seconds(30));
+  };
+  std::vector<BadCase> bad_observe = {
+      {"zero push direction", C::INVALID_ARGUMENT, "executed_push.direction_W",
+       [&] {
+         return observe([](auto& r) {
+           r.mutable_executed_push()->mutable_contact_w_m()->set_x(0.1);
+           r.mutable_executed_push()->set_force_n(5);
+           r.mutable_executed_push()->set_duration_s(0.5);
+         });
+       }},
+      {"NaN camera pose", C::INVALID_ARGUMENT, "depth_image.X_WC",
+       [&] { return observe([](auto& r) { r.mutable_depth_image()->mutable_x_wc()->mutable_translation_m()->set_y(NAN); }); }},
+      {"depth of the wrong size", C::INVALID_ARGUMENT, "depth_image",
+       [&] { return observe([](auto& r) { r.mutable_depth_image()->mutable_depth_mm_u16()->resize(100); }); }},
+  };
+  CheckBadCases(bad_observe, [&](const std::string& name) {
+    const v1::GetBeliefResponse after = Belief(id, c.get());
+    EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(before, after)) << name;
+  });
+  // The modes keep to their RPCs.
+  v1::NextBestViewResponse view;
+  EXPECT_EQ(c->NextBestView(id, &view, seconds(5)).error_code(), C::FAILED_PRECONDITION);
+  const std::string active = NewSession(v1::VIEW_POLICY_STATIC, c.get());
+  EXPECT_EQ(c->NextBestPush(active, &next, seconds(5)).error_code(), C::FAILED_PRECONDITION);
+  // A deadline too short for the rollouts gives the best so far, or DEADLINE_EXCEEDED; never a wrong answer.
+  v1::NextBestPushResponse quick;
+  const grpc::Status st = c->NextBestPush(id, &quick, milliseconds(40));
+  if (st.ok()) {
+    EXPECT_TRUE(quick.partial() || quick.evaluated() == 8u);
+  } else {
+    EXPECT_EQ(st.error_code(), C::DEADLINE_EXCEEDED) << Describe(st);
+  }
 }
 
 TEST_F(SessionServers, StopsOnSigterm) {

@@ -1,0 +1,1 @@
+vantage_test(particle_filter_test SOURCES particle_filter_test.cpp LIBS vantage_interactive)
