@@ -34,7 +34,7 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)        # gRPC::grpc++, gRPC::grpc++_reflection (Debian: 1.51)
 find_package(prometheus-cpp CONFIG REQUIRED)  # prometheus-cpp::pull (Debian: 1.0)
 # PCL's features component drags in VTK, whose Debian config needs MPI: no VTK
-# is linked, so disable the lookup (../shared/notes/dependencies.md).
+# is linked, so disable the lookup.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
 find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features filters segmentation sample_consensus
              recognition)

@@ -2,6 +2,7 @@
 // The observation model of the active-recognition benchmarks: the 21-class
 // recognition database and the nominal model learned from it, both cached in
 // --db-cache, projected on a set of hypotheses and the 42 planning views.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -31,6 +32,26 @@ T OrDie(Result<T> r, const char* what) {
     std::exit(1);
   }
   return std::move(r).value();
+}
+
+// The observation model of the dissertation: 128 fine viewpoints, 20 samples.
+inline ObservationModelOptions DissertationObservationModel() {
+  ObservationModelOptions obs;
+  obs.samples = 20;
+  obs.num_fine_viewpoints = 128;
+  return obs;
+}
+
+// The flags every bench on the active setup has: --json, --db-cache, --obs-samples, --obs-views.
+inline void AddActiveSetupOptions(CLI::App& app, std::string* json_path, std::string* cache,
+                                  ObservationModelOptions* obs) {
+  app.add_option("--json", *json_path, "Write the results as JSON to FILE");
+  app.add_option("--db-cache", *cache, "Directory where the recognition database and the observation model are cached")
+      ->capture_default_str();
+  app.add_option("--obs-samples", obs->samples,
+                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
+      ->capture_default_str();
+  app.add_option("--obs-views", obs->num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
 }
 
 struct ActiveSetup {

@@ -8,7 +8,7 @@ endif()
 
 # No architecture flags (-march, AVX) anywhere: Debian's PCL and Eigen-using libraries are built for
 # generic x86-64, and mixing AVX-compiled Eigen code with them corrupts memory
-# (../shared/notes/dependencies.md). Embree dispatches its own ISA at run time.
+# ("double free or corruption" in FPFH). Embree dispatches its own ISA at run time.
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
 
 set(_san "")

@@ -6,7 +6,7 @@
 # (metrics 9092), Prometheus http://localhost:9090, Grafana http://localhost:3000
 # (the "Vantage" dashboard; anonymous viewing, admin/admin to edit).
 # Without Docker Hub (podman with a local base image, see
-# ../shared/notes/containers.md): VANTAGE_BASE_IMAGE=localhost/debian:bookworm.
+# docs/containers.md): VANTAGE_BASE_IMAGE=localhost/debian:bookworm.
 name: vantage
 
 # Both servers run the project image (../Dockerfile). Its entrypoint is the

@@ -98,6 +98,8 @@ void SetBelief(const TargetBeliefSummary& b, const InteractiveSession& s, v1::Ta
   out->set_particles(static_cast<std::uint32_t>(b.particles));
   out->set_pushes(static_cast<std::uint32_t>(b.pushes));
   out->set_converged(b.converged);
+  out->set_core_position_sd_m(b.core_position_sd_m);
+  out->set_core_rotation_sd_rad(b.core_rotation_sd_rad);
   if (!s.filter().initialized()) return;
   const auto& particles = s.filter().particles();
   const std::vector<double> w = s.filter().Weights();

@@ -26,31 +26,24 @@ using namespace vantage::server;
 constexpr const char* kServiceName = "vantage.v1.RecognitionService";
 
 struct Flags {
-  std::string listen = "127.0.0.1:50051";
-  std::string metrics_listen = "127.0.0.1:9464";
+  ServingFlags serving{"127.0.0.1:50051", "127.0.0.1:9464"};
   std::string models_dir;
   double scale = 1.0;
   std::string database_file;
   std::string cache_dir = DefaultCacheDir();
   int viewpoints = 48;
-  int max_message_mb = 64;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::string log_level = "info";
-  double shutdown_grace_s = 5.0;
-  std::string port_file;
 };
 
 int Run(const Flags& flags) {
   BlockServerSignals();  // before any thread starts: signals go to RunServer's sigwait
-  spdlog::set_level(spdlog::level::from_str(flags.log_level));
-  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [vantage-recognition] %v");
-
-  if (flags.max_message_mb < 1 || flags.max_message_mb > 2047) {
-    spdlog::error("--max-message-mb must be in 1..2047 (got {})", flags.max_message_mb);
+  ConfigureLogging(flags.serving, "vantage-recognition");
+  if (Status st = flags.serving.Validate(); !st.ok()) {
+    spdlog::error("{}", st.message());
     return 2;
   }
   ServiceOptions so;
-  so.max_message_bytes = static_cast<std::size_t>(flags.max_message_mb) << 20;
+  so.max_message_bytes = flags.serving.max_message_bytes();
   so.max_concurrent = flags.threads;
   if (Status st = so.Validate(); !st.ok()) {
     spdlog::error("{}", st.message());
@@ -67,15 +60,9 @@ int Run(const Flags& flags) {
   Metrics metrics;
   LoadProgress progress;
   RecognitionServiceImpl service(so, &metrics, &progress);
-  ServerSpec spec;
-  spec.name = "vantage-recognition";
-  spec.listen = flags.listen;
-  spec.metrics_listen = flags.metrics_listen;
-  spec.port_file = flags.port_file;
-  spec.shutdown_grace_s = flags.shutdown_grace_s;
-  spec.max_message_bytes = so.max_message_bytes;
+  ServerSpec spec = ServingSpec(flags.serving, "vantage-recognition");
   spec.health_services = {kServiceName};
-  spec.listening_note = "max message " + std::to_string(flags.max_message_mb) + " MB, " +
+  spec.listening_note = "max message " + std::to_string(flags.serving.max_message_mb) + " MB, " +
                         std::to_string(flags.threads) + " workers";
   spec.metrics = &metrics;
   spec.service = &service;
@@ -99,9 +86,6 @@ int main(int argc, char** argv) {
   Flags f;
   CLI::App app{"vantage-recognition: the stateless gRPC recognition server (vantage.v1.RecognitionService).\n"
                "Health (grpc.health.v1) is NOT_SERVING until the database is loaded or trained, then SERVING."};
-  app.add_option("--listen", f.listen, "gRPC address HOST:PORT (port 0: the OS picks one)")->capture_default_str();
-  app.add_option("--metrics-listen", f.metrics_listen, "Prometheus /metrics address HOST:PORT; empty = off")
-      ->capture_default_str();
   app.add_option("--models", f.models_dir, "Directory of mesh files (default: the built-in database)");
   app.add_option("--scale", f.scale, "Scale of the mesh files (0.001 for millimetres)")->capture_default_str();
   app.add_option("--database", f.database_file, "A trained recognition database to load (`vantage train`)");
@@ -111,7 +95,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--viewpoints", f.viewpoints, "Training viewpoints per model when training")->capture_default_str();
   app.add_option("--threads", f.threads, "Recognitions computed at once, and training threads")->capture_default_str();
-  AddServingOptions(app, &f.max_message_mb, &f.log_level, &f.shutdown_grace_s, &f.port_file);
+  AddServingOptions(app, &f.serving);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -65,6 +65,17 @@ void BlockServerSignals() {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 }
 
+ServerSpec ServingSpec(const ServingFlags& flags, const std::string& name) {
+  ServerSpec spec;
+  spec.name = name;
+  spec.listen = flags.listen;
+  spec.metrics_listen = flags.metrics_listen;
+  spec.port_file = flags.port_file;
+  spec.shutdown_grace_s = flags.shutdown_grace_s;
+  spec.max_message_bytes = flags.max_message_bytes();
+  return spec;
+}
+
 int RunServer(const ServerSpec& spec) {
   BlockServerSignals();
   int metrics_port = 0;

@@ -55,6 +55,10 @@ struct ServerSpec {
   std::function<Status(ServerControl&)> load;
 };
 
+// The spec's serving part (listen addresses, port file, grace, message size) from the flags.
+struct ServingFlags;
+ServerSpec ServingSpec(const ServingFlags& flags, const std::string& name);
+
 // Runs until a signal; returns the process exit code (0 after a signal, 1
 // when listening or loading failed).
 int RunServer(const ServerSpec& spec);

@@ -1,5 +1,9 @@
 #include "server/server_startup.h"
 
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -30,18 +34,33 @@ bool WritePortFile(const std::string& path, const std::string& address, int grpc
   return !ec;
 }
 
-void AddServingOptions(CLI::App& app, int* max_message_mb, std::string* log_level, double* shutdown_grace_s,
-                       std::string* port_file) {
-  app.add_option("--max-message-mb", *max_message_mb, "Largest request accepted, MiB (RESOURCE_EXHAUSTED above)")
+void AddServingOptions(CLI::App& app, ServingFlags* f) {
+  app.add_option("--listen", f->listen, "gRPC address HOST:PORT (port 0: the OS picks one)")->capture_default_str();
+  app.add_option("--metrics-listen", f->metrics_listen, "Prometheus /metrics address HOST:PORT; empty = off")
       ->capture_default_str();
-  app.add_option("--log-level", *log_level, "trace, debug, info, warn, error or off")
+  app.add_option("--max-message-mb", f->max_message_mb, "Largest request accepted, MiB (RESOURCE_EXHAUSTED above)")
+      ->capture_default_str();
+  app.add_option("--log-level", f->log_level, "trace, debug, info, warn, error or off")
       ->capture_default_str()
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
-  app.add_option("--shutdown-grace-s", *shutdown_grace_s,
+  app.add_option("--shutdown-grace-s", f->shutdown_grace_s,
                  "On SIGTERM/SIGINT, seconds in-flight calls get before they are cancelled")
       ->capture_default_str();
-  app.add_option("--port-file", *port_file,
+  app.add_option("--port-file", f->port_file,
                  "Write {\"address\", \"grpc_port\", \"metrics_port\", \"pid\"} as JSON here once listening");
+}
+
+Status ServingFlags::Validate() const {
+  if (max_message_mb < 1 || max_message_mb > 2047)
+    return InvalidArgument("--max-message-mb must be in 1..2047 (got " + std::to_string(max_message_mb) + ")");
+  if (!(shutdown_grace_s >= 0) || !std::isfinite(shutdown_grace_s))
+    return InvalidArgument("--shutdown-grace-s must be finite and >= 0");
+  return Status::Ok();
+}
+
+void ConfigureLogging(const ServingFlags& flags, const std::string& server_name) {
+  spdlog::set_level(spdlog::level::from_str(flags.log_level));
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [" + server_name + "] %v");
 }
 
 Result<DatabaseSource> DatabaseSourceFromFlags(const std::string& models_dir, double scale,

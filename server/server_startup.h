@@ -13,10 +13,23 @@ class App;
 
 namespace vantage::server {
 
-// The options every server has: --max-message-mb, --log-level,
-// --shutdown-grace-s and --port-file, bound to the given fields.
-void AddServingOptions(CLI::App& app, int* max_message_mb, std::string* log_level, double* shutdown_grace_s,
-                       std::string* port_file);
+// The options every server has.
+struct ServingFlags {
+  std::string listen;          // --listen HOST:PORT
+  std::string metrics_listen;  // --metrics-listen HOST:PORT, empty = off
+  int max_message_mb = 64;
+  std::string log_level = "info";
+  double shutdown_grace_s = 5.0;
+  std::string port_file;
+  // INVALID_ARGUMENT naming the flag.
+  Status Validate() const;
+  std::size_t max_message_bytes() const { return static_cast<std::size_t>(max_message_mb) << 20; }
+};
+// Registers --listen, --metrics-listen (their defaults are the fields' values),
+// --max-message-mb, --log-level, --shutdown-grace-s and --port-file.
+void AddServingOptions(CLI::App& app, ServingFlags* flags);
+// Sets spdlog's level and a pattern naming the server ("vantage-session").
+void ConfigureLogging(const ServingFlags& flags, const std::string& server_name);
 
 // "HOST:PORT" -> "HOST:<port>" (IPv6 "[::1]:0" too).
 std::string WithPort(const std::string& listen, int port);

@@ -36,8 +36,7 @@ using namespace vantage::server;
 constexpr const char* kServiceName = "vantage.v1.SessionService";
 
 struct Flags {
-  std::string listen = "127.0.0.1:50052";
-  std::string metrics_listen = "127.0.0.1:9092";
+  ServingFlags serving{"127.0.0.1:50052", "127.0.0.1:9092"};
   std::string recognition = "127.0.0.1:50051";
   bool in_process = false;
   std::string models_dir;
@@ -57,11 +56,7 @@ struct Flags {
   int max_sessions = 64;
   double recognition_check_s = 2;
   int rollout_workers = 0;  // 0 = --threads
-  int max_message_mb = 64;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::string log_level = "info";
-  double shutdown_grace_s = 5.0;
-  std::string port_file;
 };
 
 double SecondsSince(std::chrono::steady_clock::time_point t0) {
@@ -135,11 +130,9 @@ void MonitorRecognitionServer(const std::shared_ptr<grpc::Channel>& channel, con
 
 int Run(const Flags& flags) {
   BlockServerSignals();  // before any thread starts: signals go to RunServer's sigwait
-  spdlog::set_level(spdlog::level::from_str(flags.log_level));
-  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [vantage-session] %v");
-
-  if (flags.max_message_mb < 1 || flags.max_message_mb > 2047) {
-    spdlog::error("--max-message-mb must be in 1..2047 (got {})", flags.max_message_mb);
+  ConfigureLogging(flags.serving, "vantage-session");
+  if (Status st = flags.serving.Validate(); !st.ok()) {
+    spdlog::error("{}", st.message());
     return 2;
   }
   if (flags.threads < 1) {
@@ -151,7 +144,7 @@ int Run(const Flags& flags) {
     return 2;
   }
   SessionServiceOptions so;
-  so.max_message_bytes = static_cast<std::size_t>(flags.max_message_mb) << 20;
+  so.max_message_bytes = flags.serving.max_message_bytes();
   so.registry.max_sessions = flags.max_sessions;
   so.registry.idle_timeout_s = flags.session_idle_timeout_s;
   so.planning.solve_seconds = flags.pomdp_seconds;
@@ -190,13 +183,7 @@ int Run(const Flags& flags) {
 
   SessionMetrics metrics;
   SessionServiceImpl service(so, &metrics, std::move(store).value());
-  ServerSpec spec;
-  spec.name = "vantage-session";
-  spec.listen = flags.listen;
-  spec.metrics_listen = flags.metrics_listen;
-  spec.port_file = flags.port_file;
-  spec.shutdown_grace_s = flags.shutdown_grace_s;
-  spec.max_message_bytes = so.max_message_bytes;
+  ServerSpec spec = ServingSpec(flags.serving, "vantage-session");
   spec.health_services = {kServiceName};
   spec.listening_note = "recognition: " + (flags.in_process ? std::string("in process") : flags.recognition) +
                         "; max " + std::to_string(flags.max_sessions) + " sessions, idle timeout " +
@@ -285,9 +272,6 @@ int main(int argc, char** argv) {
       "vantage-session: the stateful gRPC session server (vantage.v1.SessionService): active recognition\n"
       "sessions that hold the hypothesis belief of every object and return the next best view.\n"
       "Health (grpc.health.v1) is NOT_SERVING until the database and the observation model are ready."};
-  app.add_option("--listen", f.listen, "gRPC address HOST:PORT (port 0: the OS picks one)")->capture_default_str();
-  app.add_option("--metrics-listen", f.metrics_listen, "Prometheus /metrics address HOST:PORT; empty = off")
-      ->capture_default_str();
   auto* remote = app.add_option("--recognition", f.recognition,
                                 "The recognition server HOST:PORT that ranks the templates of each cluster "
                                 "(it must serve the same database)")
@@ -330,7 +314,7 @@ int main(int argc, char** argv) {
                  "How often the recognition server's health is checked once serving, seconds")
       ->capture_default_str();
   app.add_option("--threads", f.threads, "Training and observation-model threads")->capture_default_str();
-  AddServingOptions(app, &f.max_message_mb, &f.log_level, &f.shutdown_grace_s, &f.port_file);
+  AddServingOptions(app, &f.serving);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -238,19 +238,11 @@ int main(int argc, char** argv) {
   double pomdp_seconds = 60;
   std::uint64_t seed = 1;
   bool trace = false;
-  ObservationModelOptions obs;
-  obs.samples = 20;
-  obs.num_fine_viewpoints = 128;
+  ObservationModelOptions obs = bench::DissertationObservationModel();
   CLI::App app{
       "bench_active: Table 5.1 (dissertation sec. 5.7.1), static, random, greedy MI and non-myopic view "
       "policies on the Handlebottle with 6 yaw hypotheses, with the real VP-Tree detector on rendered depth."};
-  app.add_option("--json", json_path, "Write the results as JSON to FILE");
-  app.add_option("--db-cache", cache, "Directory where the recognition database and the observation model are cached")
-      ->capture_default_str();
-  app.add_option("--obs-samples", obs.samples,
-                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
-      ->capture_default_str();
-  app.add_option("--obs-views", obs.num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
+  bench::AddActiveSetupOptions(app, &json_path, &cache, &obs);
   app.add_option("--scenes-per-hypothesis", per_hypothesis, "Scenes per true hypothesis")->capture_default_str();
   app.add_option("--starts", starts, "Episodes from random starting viewpoints per scene and policy")
       ->capture_default_str();

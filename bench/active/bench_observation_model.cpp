@@ -47,20 +47,12 @@ json Speedup() {
 
 int main(int argc, char** argv) {
   std::string json_path, cache = "bench-cache", part = "all";
-  ObservationModelOptions obs;
-  obs.samples = 20;
-  obs.num_fine_viewpoints = 128;
+  ObservationModelOptions obs = bench::DissertationObservationModel();
   CLI::App app{
       "bench_observation_model: builds (or loads from --db-cache) the nominal observation model of "
       "dissertation sec. 5.4 for the 21-class database, and measures the parallel speed-up of the build on a "
       "small database with 1 and 2 threads."};
-  app.add_option("--json", json_path, "Write the results as JSON to FILE");
-  app.add_option("--db-cache", cache, "Directory where the recognition database and the observation model are cached")
-      ->capture_default_str();
-  app.add_option("--obs-samples", obs.samples,
-                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
-      ->capture_default_str();
-  app.add_option("--obs-views", obs.num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
+  bench::AddActiveSetupOptions(app, &json_path, &cache, &obs);
   app.add_option("--part", part, "build (the 21-class model), speedup (the small one, 1 and 2 threads) or all")
       ->check(CLI::IsMember({"build", "speedup", "all"}))
       ->capture_default_str();

@@ -55,6 +55,13 @@ struct Variant {
   bool scene_model;
 };
 
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 double Mean(const std::vector<double>& v) { return v.empty() ? 0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size(); }
 double Sd(const std::vector<double>& v) {
   if (v.size() < 2) return 0;
@@ -80,6 +87,9 @@ int main(int argc, char** argv) {
   app.add_option("--policies", policies,
                  "Comma-separated: information-gain, heuristic, random, information-gain-observed (the world built "
                  "from the observation)")
+      ->capture_default_str();
+  int first_run = 0;
+  app.add_option("--first-run", first_run, "Index of the first run (runs first-run .. first-run + runs - 1)")
       ->capture_default_str();
   app.add_option("--json", json_path, "Write the figures as JSON");
   CLI11_PARSE(app, argc, argv);
@@ -110,7 +120,7 @@ int main(int argc, char** argv) {
   WorkerPool pool(2);
 
   std::map<std::string, std::vector<Trace>> traces;
-  for (int run = 0; run < runs; ++run) {
+  for (int run = first_run; run < first_run + runs; ++run) {
     const std::uint64_t run_seed = DeriveSeed(seed, run);
     const client::InteractiveDemoWorld world = OrDie(client::MakeInteractiveDemoWorld(objects, run_seed), "scene");
     const Scene& scene0 = world.scene;
@@ -176,7 +186,7 @@ int main(int argc, char** argv) {
 
   json out = {{"machine", bench::Machine()}, {"runs", runs}, {"pushes", pushes}, {"particles", particles},
               {"candidates", candidates}, {"seed", seed}};
-  std::printf("\nmean (sd) over %d runs, after each push\n", runs);
+  std::printf("\nmean (sd) and median over %d runs, after each push\n", runs);
   for (const Variant& v : variants) {
     const auto& ts = traces[v.name];
     json rows = json::array();
@@ -188,9 +198,15 @@ int main(int argc, char** argv) {
         p.push_back(t.position_cm[k]);
         o.push_back(t.orientation_deg[k]);
       }
+      int within = 0;  // runs within 2 cm and 10° of the truth
+      for (size_t r = 0; r < p.size(); ++r) within += p[r] <= 2.0 && o[r] <= 10.0;
       rows.push_back({{"push", k}, {"position_cm_mean", Mean(p)}, {"position_cm_sd", Sd(p)},
-                      {"orientation_deg_mean", Mean(o)}, {"orientation_deg_sd", Sd(o)}});
-      if (k == 0 || k == pushes / 2 || k == pushes) std::printf("  k=%d: %.1f (%.1f) cm %.1f (%.1f) deg", k, Mean(p), Sd(p), Mean(o), Sd(o));
+                      {"position_cm_median", Median(p)}, {"orientation_deg_mean", Mean(o)},
+                      {"orientation_deg_sd", Sd(o)}, {"orientation_deg_median", Median(o)},
+                      {"runs_within_2cm_10deg", within}, {"position_cm", p}, {"orientation_deg", o}});
+      if (k == 0 || k == pushes / 2 || k == pushes)
+        std::printf("  k=%d: %.1f (%.1f) cm, median %.1f; %.1f (%.1f) deg, median %.1f; %d within 2 cm, 10 deg", k,
+                    Mean(p), Sd(p), Median(p), Mean(o), Sd(o), Median(o), within);
     }
     for (const auto& t : ts) latency.insert(latency.end(), t.next_push_ms.begin(), t.next_push_ms.end());
     int converged = 0;

@@ -85,20 +85,12 @@ int main(int argc, char** argv) {
   double step_deg = 7.5, pomdp_seconds = 60;
   std::uint64_t seed = 1;
   const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  ObservationModelOptions obs;
-  obs.samples = 20;
-  obs.num_fine_viewpoints = 128;
+  ObservationModelOptions obs = bench::DissertationObservationModel();
   CLI::App app{
       "bench_orientation: Fig. 5.3 (dissertation sec. 5.7.2), accuracy of the orientation estimates of "
       "active episodes on the Watercan (6 yaw x 4 roll hypotheses), before and after ICP."};
-  app.add_option("--json", json_path, "Write the results as JSON to FILE");
+  bench::AddActiveSetupOptions(app, &json_path, &cache, &obs);
   app.add_option("--png", png_path, "Write a heat map of the error over (yaw, roll) to FILE");
-  app.add_option("--db-cache", cache, "Directory where the recognition database and the observation model are cached")
-      ->capture_default_str();
-  app.add_option("--obs-samples", obs.samples,
-                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
-      ->capture_default_str();
-  app.add_option("--obs-views", obs.num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
   app.add_option("--step-deg", step_deg, "Step of the sweep of the true yaw and roll, degrees (dissertation: 7.5)")
       ->check(bench::Positive())
       ->capture_default_str();

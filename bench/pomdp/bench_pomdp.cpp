@@ -27,19 +27,11 @@ int main(int argc, char** argv) {
   std::string json_path, cache = "bench-cache", pomdp_out, policy_out;
   std::uint64_t seed = 1;
   std::vector<double> budgets{1, 5, 20, 60};
-  ObservationModelOptions obs;
-  obs.samples = 20;
-  obs.num_fine_viewpoints = 128;
+  ObservationModelOptions obs = bench::DissertationObservationModel();
   CLI::App app{
       "bench_pomdp: the project's point-based solver on the POMDP of Table 5.1 at several time budgets "
       "(bounds, time to a 1% gap); exports the POMDP for SARSOP and the longest run's policy."};
-  app.add_option("--json", json_path, "Write the results as JSON to FILE");
-  app.add_option("--db-cache", cache, "Directory where the recognition database and the observation model are cached")
-      ->capture_default_str();
-  app.add_option("--obs-samples", obs.samples,
-                 "Observation model: detector runs per (viewpoint, model) (dissertation: 20)")
-      ->capture_default_str();
-  app.add_option("--obs-views", obs.num_fine_viewpoints, "Observation model: fine viewpoints")->capture_default_str();
+  bench::AddActiveSetupOptions(app, &json_path, &cache, &obs);
   app.add_option("--budgets", budgets, "Solver time budgets, seconds, comma-separated (S1,S2,...)")
       ->delimiter(',')
       ->check(bench::Positive())

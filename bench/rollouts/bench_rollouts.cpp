@@ -3,9 +3,11 @@
 //
 //  1. Candidate rollouts per second on 1 and 2 workers (WorkerPool, one
 //     RolloutWorld each: restore the world exactly, place the target, push,
-//     settle), beside a bare Bullet loop over the same world in the same run
-//     (a PhysicsWorld stepped the same number of steps per rollout with the
-//     target and pusher moved by hand, no restore).
+//     settle), beside a bare Bullet loop over the same world in the same run:
+//     a PhysicsWorld with the same shapes and bodies, stepped the same number
+//     of steps per rollout, "restored" the usual way — every object put back
+//     at its pose and put to sleep, no fresh pipeline — which is cheaper and
+//     not deterministic (Bullet's contact caches and broadphase remember).
 //  2. The split of a NextBestPush's worker time: physics, rendering the
 //     expected depth, and the filter's likelihood and entropy.
 //  3. NextBestPush end to end: `--candidates` (32) pushes and `--particles`
@@ -34,12 +36,6 @@ using bench::OrDie;
 namespace {
 
 constexpr double kPi = 3.141592653589793;
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
-}
 
 }  // namespace
 
@@ -105,15 +101,18 @@ int main(int argc, char** argv) {
     std::vector<std::unique_ptr<RolloutWorld>> worlds;
     std::vector<std::unique_ptr<PhysicsWorld>> bare;
     std::vector<int> bare_target(workers), bare_pusher(workers);
+    std::vector<std::vector<int>> bare_bodies(workers);
     for (int w = 0; w < workers; ++w) {
       worlds.push_back(OrDie(RolloutWorld::Create(scene, target, db, ro), "rollout world"));
       auto pw = std::make_unique<PhysicsWorld>(ro.physics);
       pw->AddTable(scene.table);
       for (size_t i = 0; i < scene.objects.size(); ++i) {
         const int body = OrDie(pw->AddObject(*db.Find(scene.objects[i].model), scene.objects[i].X_WO), "body");
+        bare_bodies[w].push_back(body);
         if (static_cast<int>(i) == target) bare_target[w] = body;
       }
       bare_pusher[w] = OrDie(pw->AddSphere(0.5 * ro.pusher.diameter_m, ro.pusher.mass_kg, Vec3(0, 0, -10), true), "pusher");
+      pw->SleepAll();
       bare.push_back(std::move(pw));
     }
     // Warm up both.
@@ -124,6 +123,9 @@ int main(int argc, char** argv) {
     t0 = bench::NowSeconds();
     pool.Run(rollouts, [&](int w, int i) {
       PhysicsWorld& pw = *bare[w];
+      for (size_t o = 0; o < scene.objects.size(); ++o) (void)pw.SetObjectPose(bare_bodies[w][o], scene.objects[o].X_WO);
+      (void)pw.SetObjectPose(bare_pusher[w], MakePose(Mat3::Identity(), Vec3(0, 0, -10)));
+      pw.SleepAll();
       (void)pw.SetObjectPose(bare_target[w], X_target);
       Vec3 d = pushes[i].direction_W;
       d.z() = 0;
@@ -177,7 +179,7 @@ int main(int argc, char** argv) {
   }
   const double worker = bench::Median(physics_ms) + bench::Median(render_ms) + bench::Median(entropy_ms);
   std::printf("NextBestPush, %d candidates, %d particles, 2 workers: median %.0f ms, p90 %.0f ms (target <= 500 ms)\n",
-              candidates, particles, Percentile(total_ms, 0.5), Percentile(total_ms, 0.9));
+              candidates, particles, bench::Percentile(total_ms, 0.5), bench::Percentile(total_ms, 0.9));
   std::printf("  worker time per decision: physics %.0f ms (%.0f%%), rendering %.1f ms (%.1f%%), likelihood and entropy "
               "%.0f ms (%.0f%%)\n",
               bench::Median(physics_ms), 100 * bench::Median(physics_ms) / worker, bench::Median(render_ms),
@@ -186,8 +188,8 @@ int main(int argc, char** argv) {
   out["next_best_push"] = {{"candidates", candidates},
                            {"particles", particles},
                            {"workers", 2},
-                           {"median_ms", Percentile(total_ms, 0.5)},
-                           {"p90_ms", Percentile(total_ms, 0.9)},
+                           {"median_ms", bench::Percentile(total_ms, 0.5)},
+                           {"p90_ms", bench::Percentile(total_ms, 0.9)},
                            {"physics_ms", bench::Median(physics_ms)},
                            {"render_ms", bench::Median(render_ms)},
                            {"likelihood_entropy_ms", bench::Median(entropy_ms)},

@@ -35,12 +35,6 @@ namespace {
 
 constexpr double kPi = 3.141592653589793;
 
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
-}
-
 v1::Pose ToProto(const Pose3& X) {
   v1::Pose p;
   p.set_parent_frame("world");
@@ -80,7 +74,7 @@ struct Timings {
   std::vector<double> create_ms, observe_ms, next_ms;
   json Summary() const {
     auto row = [](const std::vector<double>& v) {
-      return json{{"n", v.size()}, {"p50_ms", Percentile(v, 0.5)}, {"p99_ms", Percentile(v, 0.99)},
+      return json{{"n", v.size()}, {"p50_ms", bench::Percentile(v, 0.5)}, {"p99_ms", bench::Percentile(v, 0.99)},
                   {"mean_ms", v.empty() ? 0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size()}};
     };
     return {{"CreateSession", row(create_ms)}, {"Observe", row(observe_ms)}, {"NextBestView", row(next_ms)}};

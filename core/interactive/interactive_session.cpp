@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <numeric>
@@ -15,6 +16,7 @@ namespace vantage {
 namespace {
 
 constexpr double kPi = 3.141592653589793;
+constexpr double kFallen_m = 0.05;  // a target this far below the table top has fallen off it
 constexpr const char* kSnapshotMagic = "vantage-interactive-session";
 constexpr std::int32_t kSnapshotVersion = 1;
 
@@ -64,12 +66,18 @@ const char* RolloutSourceName(RolloutSource s) {
 }
 
 InteractiveOptions::InteractiveOptions() {
+  // Objects at rest on a table: noise in x, y and yaw. (Full 6-DoF noise was
+  // tried on the bench's scenes: larger errors, in orientation above all.)
   filter.planar_noise = true;
   // A hidden pose neither gains nor loses from what hides it (beam_model.h):
   // the uniform occluder density would favour hidden poses with large
   // silhouettes over every other pose.
   filter.beam.occluder_density = OccluderDensity::kBackground;
   filter.likelihood_exponent = 0.1;
+  // The depth of a pose sample near the truth is off by the samples' spacing
+  // (centimetres), not by the sensor's noise: a 5 mm σ would rank a nearly
+  // right pose below one hidden anywhere (see docs/interactive-recognition.md).
+  filter.beam.sigma_a_m = 0.02;
 }
 
 Status InteractiveOptions::Validate() const {
@@ -87,6 +95,9 @@ Status InteractiveOptions::Validate() const {
   if (!(init_detection_share >= 0 && init_detection_share <= 1))
     return InvalidArgument("interactive.init_detection_share must be in [0, 1]");
   if (!(surface_stride_px >= 1)) return InvalidArgument("interactive.surface_stride_px must be >= 1");
+  if (init_rounds < 1 || init_rounds > 20) return InvalidArgument("interactive.init_rounds must be in 1..20");
+  if (!(init_jitter_scale >= 0 && init_jitter_scale < 100))
+    return InvalidArgument("interactive.init_jitter_scale must be in [0, 100)");
   return Status::Ok();
 }
 
@@ -113,6 +124,7 @@ Result<std::unique_ptr<InteractiveSession>> InteractiveSession::Create(const Obj
         return NotFound("scene_model: no model named '" + o.model + "' in the recognition database");
     s->scene_model_ = *scene_model;
     s->scene_objects_ = scene_objects;
+    for (const auto& o : scene_model->objects) s->scene_boxes_O_.push_back(scene_objects->Find(o.model)->mesh.Bounds());
   }
   const Aabb box = target.mesh.Bounds();
   s->target_radius_m_ = 0.5 * std::hypot(box.size_m().x(), box.size_m().y());
@@ -132,12 +144,21 @@ Result<std::vector<Pose3>> InteractiveSession::OccludedTablePoses(int count, Ran
   if (region.isEmpty()) region.extend(v.X_WC.translation().head<2>());
   const Eigen::Vector2d pad(0.15, 0.15);
   region = Eigen::AlignedBox2d(region.min() - pad, region.max() + pad);
+  if (scene_model_) {  // the table is known: poses on it only
+    const Eigen::Vector2d half(0.5 * scene_model_->table.length_m - target_radius_m_,
+                               0.5 * scene_model_->table.width_m - target_radius_m_);
+    region = region.intersection(Eigen::AlignedBox2d(-half, half));
+    if (region.isEmpty()) region = Eigen::AlignedBox2d(-half, half);
+  }
   const Pose3 X_CW = v.X_WC.inverse();
-  // A pose is hidden when every corner of the target's bounding box is: it
-  // projects where something is seen in front of it (or out of the image
-  // or behind the camera, where nothing is seen at all).
+  // A pose is hidden when (nearly) every corner of the target's bounding box
+  // is: it projects where something is seen in front of it (or out of the
+  // image or behind the camera). Two corners may show: a target that peeks
+  // out a little is hidden for the recogniser, and the filter's likelihood
+  // decides the rest.
   const Aabb box = target_->mesh.Bounds();
   auto hidden = [&](const Pose3& X_WO) {
+    int shown = 0;
     for (int k = 0; k < 8; ++k) {
       const Vec3 c_O((k & 1) ? box.max_m.x() : box.min_m.x(), (k & 2) ? box.max_m.y() : box.min_m.y(),
                      (k & 4) ? box.max_m.z() : box.min_m.z());
@@ -148,7 +169,7 @@ Result<std::vector<Pose3>> InteractiveSession::OccludedTablePoses(int count, Ran
       const int u = static_cast<int>(std::lround(uv->x())), w = static_cast<int>(std::lround(uv->y()));
       if (u < 0 || w < 0 || u >= map.width_px || w >= map.height_px) continue;
       const float z = map.at(u, w);
-      if (!(z > 0 && z < p_C.z() - options_.occlusion_margin_m)) return false;
+      if (!(z > 0 && z < p_C.z() - options_.occlusion_margin_m) && ++shown > 2) return false;
     }
     return true;
   };
@@ -156,7 +177,7 @@ Result<std::vector<Pose3>> InteractiveSession::OccludedTablePoses(int count, Ran
   std::uniform_real_distribution<double> yaw(-kPi, kPi);
   for (int tries = 0; tries < 400 * count && static_cast<int>(out.size()) < count; ++tries) {
     const Pose3 X = Upright(ux(rng), uy(rng), v.table_height_m, yaw(rng));
-    if (hidden(X)) out.push_back(X);
+    if (hidden(X) && Plausible(X)) out.push_back(X);
   }
   // Too little hides the whole target: around the clusters instead (it may
   // be the part of one that is seen).
@@ -170,6 +191,53 @@ Result<std::vector<Pose3>> InteractiveSession::OccludedTablePoses(int count, Ran
     out.push_back(Upright(c.x() + n(rng), c.y() + n(rng), v.table_height_m, yaw(rng)));
   }
   return out;
+}
+
+namespace {
+
+// The footprint of a box (object frame bounds) at X_WB on the table plane,
+// shrunk by `shrink` on every side: centre, unit axes and half extents.
+struct Footprint {
+  Eigen::Vector2d centre, axis[2];
+  double half[2];
+};
+
+Footprint FootprintOf(const Pose3& X_WB, const Aabb& box_B, double shrink) {
+  Footprint f;
+  f.centre = (X_WB * box_B.center_m()).head<2>();
+  for (int k = 0; k < 2; ++k) {
+    f.axis[k] = X_WB.linear().col(k).head<2>();
+    const double n = f.axis[k].norm();
+    f.axis[k] = n > 1e-9 ? Eigen::Vector2d(f.axis[k] / n) : Eigen::Vector2d::Zero();
+    f.half[k] = std::max(0.0, 0.5 * box_B.size_m()[k] - shrink);
+  }
+  return f;
+}
+
+// Separating axis test of two rectangles.
+bool Overlap(const Footprint& a, const Footprint& b) {
+  const Eigen::Vector2d d = b.centre - a.centre;
+  for (const Footprint* f : {&a, &b})
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector2d& n = f->axis[k];
+      const double ra = a.half[0] * std::abs(a.axis[0].dot(n)) + a.half[1] * std::abs(a.axis[1].dot(n));
+      const double rb = b.half[0] * std::abs(b.axis[0].dot(n)) + b.half[1] * std::abs(b.axis[1].dot(n));
+      if (std::abs(d.dot(n)) > ra + rb) return false;
+    }
+  return true;
+}
+
+}  // namespace
+
+bool InteractiveSession::Plausible(const Pose3& X_WO) const {
+  if (!scene_model_) return true;
+  // Footprints (bounding boxes on the table) may overlap by footprint_overlap_m:
+  // boxes are looser than the shapes they bound.
+  const double shrink = 0.5 * options_.footprint_overlap_m;
+  const Footprint t = FootprintOf(X_WO, target_->mesh.Bounds(), shrink);
+  for (size_t i = 0; i < scene_model_->objects.size(); ++i)
+    if (Overlap(t, FootprintOf(scene_model_->objects[i].X_WO, scene_boxes_O_[i], shrink))) return false;
+  return true;
 }
 
 Status InteractiveSession::PrepareWorlds() {
@@ -243,8 +311,10 @@ Result<PoseMotion> InteractiveSession::ExecutedMotion(const PushAction& push) {
     // The push's own effect (after the placed pose settled); none for a pose
     // that does not rest where it is (it overlaps an object: not a pose the
     // target can have).
-    if ((r->X_WO_target_before.translation() - reps[k].translation()).norm() <= max_shift)
-      delta[k] = r->X_WO_target_after * r->X_WO_target_before.inverse();
+    // A pose that falls off the table does not move either: it was not on it.
+    const bool rests = (r->X_WO_target_before.translation() - reps[k].translation()).norm() <= max_shift;
+    const bool stays = std::abs(r->X_WO_target_after.translation().z() - reps[k].translation().z()) <= kFallen_m;
+    if (rests && stays) delta[k] = r->X_WO_target_after * r->X_WO_target_before.inverse();
   });
   for (const Status& st : errors) VANTAGE_RETURN_IF_ERROR(st);
   const double near = 2 * target_radius_m_;
@@ -331,16 +401,21 @@ Status InteractiveSession::Observe(const DepthImage& depth, const PinholeCamera&
     VANTAGE_ASSIGN_OR_RETURN(ParticleFilter filter, ParticleFilter::Create(options_.filter, std::move(renderer)));
     filter_ = std::make_unique<ParticleFilter>(std::move(filter));
     view_ = v;
-    // Line 3: around the static recogniser's detections of the target, and on the hidden table.
+    // Line 3: around the static recogniser's detections of the target, around
+    // the parts of the scene it did not explain, and on the hidden table.
     std::vector<Pose3> poses;
     const int n = options_.filter.num_particles;
+    std::vector<Vec3> explained_W;  // where the recogniser found objects
+    std::normal_distribution<double> dt(0, options_.init_sigma_translation_m), dy(0, options_.init_sigma_yaw_rad);
+    std::uniform_real_distribution<double> any_yaw(-kPi, kPi);
     if (recognizer_) {
       auto rec = recognizer_->Recognize(depth, camera);
       if (rec.ok()) {
         std::vector<Pose3> found;
-        for (const Detection& d : rec->detections)
+        for (const Detection& d : rec->detections) {
+          explained_W.push_back((X_WC * d.X_CO).translation());
           if (d.model == target_->name) found.push_back(X_WC * d.X_CO);
-        std::normal_distribution<double> dt(0, options_.init_sigma_translation_m), dy(0, options_.init_sigma_yaw_rad);
+        }
         const int around = found.empty() ? 0 : static_cast<int>(std::lround(options_.init_detection_share * n));
         for (int i = 0; i < around; ++i) {
           const Pose3& X = found[i % found.size()];
@@ -348,6 +423,21 @@ Status InteractiveSession::Observe(const DepthImage& depth, const PinholeCamera&
                                   Yaw(X) + dy(rng_)));
         }
       }
+    }
+    // The clusters no detection explains may be (part of) the target: half of the rest around their points.
+    std::vector<const std::vector<Vec3>*> unexplained;
+    for (const auto& cl : v.clusters_W) {
+      const Vec3 c = std::accumulate(cl.begin(), cl.end(), Vec3(Vec3::Zero())) / static_cast<double>(cl.size());
+      bool explained = false;
+      for (const Vec3& e : explained_W) explained |= (e.head<2>() - c.head<2>()).norm() < target_radius_m_;
+      if (!explained && !cl.empty()) unexplained.push_back(&cl);
+    }
+    const int around_clusters = unexplained.empty() ? 0 : (n - static_cast<int>(poses.size())) / 2;
+    for (int i = 0, tries = 0; i < around_clusters && tries < 50 * n; ++tries) {
+      const auto& cl = *unexplained[i % unexplained.size()];
+      const Vec3& p = cl[std::uniform_int_distribution<size_t>(0, cl.size() - 1)(rng_)];
+      const Pose3 X = Upright(p.x() + dt(rng_), p.y() + dt(rng_), v.table_height_m, any_yaw(rng_));
+      if (Plausible(X)) poses.push_back(X), ++i;
     }
     VANTAGE_ASSIGN_OR_RETURN(auto hidden, OccludedTablePoses(n - static_cast<int>(poses.size()), rng_));
     poses.insert(poses.end(), hidden.begin(), hidden.end());
@@ -370,7 +460,19 @@ Status InteractiveSession::Observe(const DepthImage& depth, const PinholeCamera&
     view_ = v;
   }
   worlds_current_ = false;
-  if (Status st = filter_->Update(view_->depth, X_WC); !st.ok()) return fail(st);
+  const int rounds = observations_ == 0 ? options_.init_rounds : 1;
+  for (int round = 0; round < rounds; ++round) {
+    if (round > 0) {
+      filter_->Resample();
+      if (Status st = filter_->Predict({}, options_.init_jitter_scale); !st.ok()) return fail(st);
+    }
+    if (Status st = filter_->Update(view_->depth, X_WC); !st.ok()) return fail(st);
+    if (scene_model_)
+      if (Status st = filter_->ApplyLogPrior(
+              [&](const Pose3& X) { return Plausible(X) ? 0.0 : options_.implausible_log_prior; });
+          !st.ok())
+        return fail(st);
+  }
   filter_->ResampleIfDegenerate();
   if (observations_ > 0) {
     const int k = static_cast<int>(std::lround(options_.filter.replenish_fraction * options_.filter.num_particles));
@@ -503,6 +605,9 @@ Result<std::vector<EvaluatedPush>> InteractiveSession::EvaluatePushes(const std:
         e.occupancy_gain_bits = h0.occupancy_bits - h1->occupancy_bits;
         e.expected_gain_bits = e.pose_gain_bits + options_.occupancy_gain_weight * e.occupancy_gain_bits;
         e.utility = e.expected_gain_bits - options_.lambda * PushReach(e.action, options_.rollout.pusher);
+        // A push that sends the target off the table (it falls) is never the best.
+        if (r->X_WO_target_after.translation().z() < view_->table_height_m - kFallen_m)
+          e.utility = -std::numeric_limits<double>::infinity();
         e.evaluated = true;
       },
       stop);
@@ -523,7 +628,30 @@ TargetBeliefSummary InteractiveSession::Belief() const {
   b.occupancy_entropy_bits = h.occupancy_bits;
   b.effective_sample_size = filter_->EffectiveSampleSize();
   b.particles = filter_->size();
-  b.converged = b.position_sd_m <= options_.converged_position_m && b.rotation_sd_rad <= options_.converged_rotation_rad;
+  // Converged: the particles holding 90 % of the weight nearest the mean lie
+  // within the stated spread. (Replenished samples, spread over the hidden
+  // table, keep the whole set's spread large on purpose.)
+  const auto& ps = filter_->particles();
+  const std::vector<double> w = filter_->Weights();
+  std::vector<int> order(ps.size());
+  std::iota(order.begin(), order.end(), 0);
+  const Vec3 mean = b.estimate.X_WO.translation();
+  const Quat q_mean(b.estimate.X_WO.linear());
+  std::sort(order.begin(), order.end(), [&](int a, int c) {
+    return (ps[a].X_WO.translation() - mean).norm() < (ps[c].X_WO.translation() - mean).norm();
+  });
+  double mass = 0, pos2 = 0, rot2 = 0;
+  for (int i : order) {
+    if (mass >= 0.9) break;
+    mass += w[i];
+    pos2 += w[i] * (ps[i].X_WO.translation() - mean).squaredNorm();
+    const double a = OrientationDistance(Quat(ps[i].X_WO.linear()), q_mean);
+    rot2 += w[i] * a * a;
+  }
+  b.core_position_sd_m = mass > 0 ? std::sqrt(pos2 / mass) : 0;
+  b.core_rotation_sd_rad = mass > 0 ? std::sqrt(rot2 / mass) : 0;
+  b.converged = b.core_position_sd_m <= options_.converged_position_m &&
+                b.core_rotation_sd_rad <= options_.converged_rotation_rad;
   return b;
 }
 

@@ -70,7 +70,7 @@ struct InteractiveOptions {
   RolloutOptions rollout;                // physics and the pusher
   PushSamplingOptions sampling;          // 32 candidates
   int downsample = 8;                    // sensor image → the filter's map (640 x 480 → 80 x 60)
-  double push_noise_scale = 3;           // process noise after a push, in units of the look noise
+  double push_noise_scale = 6;           // process noise after a push, in units of the look noise
   int motion_representatives = 8;        // rollouts of an executed push for the process model
   double lambda = 0;                     // weight of the action cost (pusher travel, m) in the utility
   // The information gain counts the pose part of the entropy, H(w), and this
@@ -79,8 +79,16 @@ struct InteractiveOptions {
   double init_detection_share = 0.7;     // of the first particles, around detections (when there are any)
   double init_sigma_translation_m = 0.02;  // around a detection
   double init_sigma_yaw_rad = 0.3;
+  // The first view is weighed this many times, with a resampling and the
+  // process noise times init_jitter_scale between the rounds: few of the
+  // first samples are near the target, and a round moves the others towards
+  // the best (an annealed start; see docs/interactive-recognition.md).
+  int init_rounds = 4;
+  double init_jitter_scale = 3;
   double occlusion_margin_m = 0.02;      // a table point is hidden when something is this much nearer
   double max_settle_shift_m = 0.02;      // a pose that moves more than this when placed in a rollout overlaps something
+  double implausible_log_prior = -100;   // a pose inside a scene-model object: its weight times e^this (impossible)
+  double footprint_overlap_m = 0.03;     // footprints (bounding boxes) may overlap this much before a pose is implausible
   double surface_stride_px = 4;          // observed surface points kept, every n-th pixel
   double converged_position_m = 0.01;    // the convergence test on the estimate's spread
   double converged_rotation_rad = 0.0873;  // 5°
@@ -117,13 +125,14 @@ struct PushPlan {
 
 struct TargetBeliefSummary {
   PoseEstimate estimate;
-  double position_sd_m = 0, rotation_sd_rad = 0;
+  double position_sd_m = 0, rotation_sd_rad = 0;  // of every particle (the covariance's traces)
+  double core_position_sd_m = 0, core_rotation_sd_rad = 0;  // of the 90 % of the weight nearest the mean
   double entropy_bits = 0;            // of the pose belief: H(w) of the particles' atoms
   double occupancy_entropy_bits = 0;  // the weighted occupancy part of the joint entropy
   double effective_sample_size = 0;
   int particles = 0;
   int pushes = 0;
-  bool converged = false;
+  bool converged = false;  // the core spread within converged_position_m and converged_rotation_rad
 };
 
 class InteractiveSession {
@@ -173,6 +182,10 @@ class InteractiveSession {
  private:
   InteractiveSession() = default;
   Result<std::vector<Pose3>> OccludedTablePoses(int count, RandomEngine& rng) const;
+  // False for a pose whose footprint (its bounding box on the table, shrunk
+  // by half the allowed overlap) overlaps that of an object of the scene
+  // model; always true without a scene model.
+  bool Plausible(const Pose3& X_WO) const;
   Status PrepareWorlds();  // one rollout world and target renderer per worker, for the current scene
   Result<PoseMotion> ExecutedMotion(const PushAction& push);
 
@@ -184,6 +197,7 @@ class InteractiveSession {
   const Recognizer* recognizer_ = nullptr;
   std::unique_ptr<ParticleFilter> filter_;
   double target_radius_m_ = 0.1;  // of the footprint, about the object origin
+  std::vector<Aabb> scene_boxes_O_;  // the scene model's objects' bounds in their own frames
   RandomEngine rng_;
   int observations_ = 0, pushes_ = 0;
   // The last view (world frame).

@@ -368,6 +368,20 @@ bool ParticleFilter::ResampleIfDegenerate() {
   return true;
 }
 
+Status ParticleFilter::ApplyLogPrior(const std::function<double(const Pose3& X_WO)>& log_prior) {
+  if (!initialized()) return FailedPrecondition("filter.apply_log_prior: the filter has no particles (call Initialize)");
+  std::vector<double> log_w(particles_.size());
+  for (size_t l = 0; l < particles_.size(); ++l) {
+    const double lp = log_prior(particles_[l].X_WO);
+    if (!std::isfinite(lp))
+      return InvalidArgument("filter.apply_log_prior: the prior of particle " + std::to_string(l) + " is not finite");
+    log_w[l] = particles_[l].log_weight + lp;
+  }
+  Normalise(log_w);
+  for (size_t l = 0; l < particles_.size(); ++l) particles_[l].log_weight = log_w[l];
+  return Status::Ok();
+}
+
 void ParticleFilter::Resample() {
   if (!initialized()) return;
   const int n = size();

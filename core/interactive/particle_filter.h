@@ -197,6 +197,13 @@ class ParticleFilter {
   bool ResampleIfDegenerate();
   void Resample();
 
+  // Multiplies each particle's weight by exp(log_prior(X_WO)) and
+  // renormalises: a prior over poses the images cannot give (a pose inside
+  // another object is impossible, however well it explains the pixels).
+  // INVALID_ARGUMENT for a non-finite value or when every weight would be 0;
+  // FAILED_PRECONDITION before Initialize; on error nothing changes.
+  Status ApplyLogPrior(const std::function<double(const Pose3& X_WO)>& log_prior);
+
   // Replaces the k = min(|candidates|, round(fraction·N)) lowest-weight
   // particles by the first k candidates (the caller draws them from the
   // unexplained, occluded volume), with maps at occupancy_prior and each with

@@ -25,6 +25,8 @@ Status PusherOptions::Validate() const {
   if (!(duration_s > 0 && duration_s <= 10)) return InvalidArgument("pusher.duration_s must be in (0, 10]");
   if (!(settle_s >= 0 && settle_s <= 10)) return InvalidArgument("pusher.settle_s must be in [0, 10]");
   if (!(gap_m >= 0 && gap_m <= 0.2)) return InvalidArgument("pusher.gap_m must be in [0, 0.2]");
+  if (!(max_height_m >= 0.5 * diameter_m && max_height_m <= 2))
+    return InvalidArgument("pusher.max_height_m must be in [diameter_m / 2, 2]");
   return Status::Ok();
 }
 
@@ -159,7 +161,8 @@ Result<RolloutResult> RolloutWorld::Run(const Pose3& X_WO_target, const PushActi
   d.z() = 0;
   d.normalize();
   Vec3 start = push.contact_W - (r + m.options.pusher.gap_m) * d;
-  start.z() = std::max(push.contact_W.z(), r + 0.002);
+  // The table top is z = 0 (Scene's convention); just above it at the lowest.
+  start.z() = std::clamp(push.contact_W.z(), r + 0.002, m.options.pusher.max_height_m);
   VANTAGE_RETURN_IF_ERROR(m.physics->SetObjectPose(m.pusher, MakePose(Mat3::Identity(), start)));
   m.physics->SetConstantForce(m.pusher, push.force_n * d);
   m.physics->Step(Steps(push.duration_s, dt));

@@ -39,6 +39,10 @@ struct PusherOptions {
   double duration_s = 0.6;   // how long the force is applied (then the pusher is withdrawn)
   double settle_s = 0.3;     // the world settles this long after the push before it is seen
   double gap_m = 0.05;       // the pusher starts this far behind the contact point (it meets the surface moving)
+  // The pusher's centre moves at the contact point's height, but no higher
+  // than this above the table: a push near an object's base slides it rather
+  // than tipping it over.
+  double max_height_m = 0.05;
   Status Validate() const;
 };
 
@@ -51,8 +55,9 @@ void VisitFields(Io& io, S& o) {
   io(o.duration_s);
   io(o.settle_s);
   io(o.gap_m);
+  io(o.max_height_m);
 }
-VANTAGE_FIELDS_COUNTED(PusherOptions, 48);
+VANTAGE_FIELDS_COUNTED(PusherOptions, 56);
 
 // A push: the pusher aims at `contact_W` (a point on the observed surface)
 // and moves along `direction_W` (unit, parallel to the table).

@@ -2,7 +2,7 @@
 # Container test: builds the Dockerfile with docker or podman, runs the test
 # suite inside the build stage, and checks that the runtime image works.
 #
-# With podman on a machine without a registry (../shared/notes/containers.md):
+# With podman on a machine without a registry (docs/containers.md):
 # sets runc and lower ulimits, and builds a local Debian base image once with
 # debootstrap from the mirror apt already uses.
 #
