@@ -80,7 +80,6 @@ def doc(rel):
 
 
 # --- 2. the servers' default ports, from their sources
-# `std::string listen = "127.0.0.1:50051";` and `metrics_listen = ...` in the Flags struct.
 FALLBACK = {"session": {"grpc": 50052, "metrics": 9092}}  # documented defaults, until the source exists
 servers = {}
 for name in ["recognition", "session"]:
@@ -91,8 +90,10 @@ for name in ["recognition", "session"]:
         servers[name] = dict(FALLBACK[name])
         continue
     ports = {}
-    for var, port in re.findall(r'std::string\s+(\w*listen\w*)\s*=\s*"[^"]*:(\d+)"', read(src)):
-        ports["metrics" if "metric" in var else "grpc"] = int(port)
+    # `ServingFlags serving{"127.0.0.1:50051", "127.0.0.1:9464"};` (listen, metrics listen)
+    m = re.search(r'ServingFlags\s+\w+\s*\{\s*"[^"]*:(\d+)"\s*,\s*"[^"]*:(\d+)"\s*\}', read(src))
+    if m:
+        ports = {"grpc": int(m.group(1)), "metrics": int(m.group(2))}
     check("server/%s_main.cpp: default gRPC and metrics ports found (%s)" % (name, ports),
           set(ports) == {"grpc", "metrics"})
     servers[name] = ports

@@ -806,7 +806,6 @@ TEST_F(SessionServers, ACorruptStoreFileIsReportedByNameAndNewSessionsAreServed)
 // each changing call with the next version. Replaying the accepted changing
 // calls in version order on a fresh session gives the same belief.
 TEST_F(SessionServers, EightClientsOnOneSessionAreSerialisedAndReplayExactly) {
-  World& w = TheWorld();
   std::vector<v1::ObserveRequest> views;
   for (int i = 0; i < 4; ++i)
     views.push_back(Observation("", CameraLookingAt(Vec3(0, 0, 0.1), 0.9, kPi + 0.4 + 0.5 * i, 0.7), 700 + i));
@@ -1063,7 +1062,9 @@ std::vector<std::string> PushEpisode(std::unique_ptr<ServerProcess>& server, con
     EXPECT_TRUE(st.ok()) << Describe(st);
     EXPECT_EQ(after.target().pushes(), static_cast<std::uint32_t>(k + 1));
   }
-  if (last) EXPECT_TRUE(c->GetBelief(id, last, 0, seconds(10)).ok());
+  if (last) {
+    EXPECT_TRUE(c->GetBelief(id, last, 0, seconds(10)).ok());
+  }
   return chosen;
 }
 
