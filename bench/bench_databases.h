@@ -22,15 +22,12 @@ inline ObjectDatabase DissertationClasses(int count = 21) {
   return db;
 }
 
-// Loads `cache_dir`/recog_<N>models_s<smoothing>_v<version>.db or trains and
-// saves it. Exits the program with a message when training fails.
+// Loads `cache_dir`/RecognitionDatabaseCacheName(...) — the name covers the
+// models and every option that shapes the data — or trains and saves it.
+// Exits the program with a message when training fails.
 inline std::shared_ptr<const RecognitionDatabase> LoadOrBuildRecognitionDatabase(
     const ObjectDatabase& objects, const RecognitionDatabaseOptions& options, const std::string& cache_dir) {
-  char smoothing[32];
-  std::snprintf(smoothing, sizeof smoothing, "_s%.4f", options.features.smoothing_radius_m);
-  const std::string key = "recog_" + std::to_string(objects.size()) + "models" + smoothing + "_v" +
-                          std::to_string(RecognitionDatabase::kFormatVersion);
-  const std::string path = cache_dir + "/" + key + ".db";
+  const std::string path = cache_dir + "/" + RecognitionDatabaseCacheName(objects, options);
   if (auto db = RecognitionDatabase::Load(path); db.ok() && db->models().size() == static_cast<size_t>(objects.size())) {
     std::printf("loaded %s\n", path.c_str());
     return std::make_shared<const RecognitionDatabase>(std::move(db).value());

@@ -88,21 +88,6 @@ Status SaveAtomically(const RecognitionDatabase& db, const std::string& path) {
 
 }  // namespace
 
-std::string CacheFileName(const ObjectDatabase& objects, const RecognitionDatabaseOptions& o) {
-  Fnv1a h;
-  h.Pod<std::int32_t>(RecognitionDatabase::kFormatVersion);
-  WriteFields(h, o);
-  for (const auto& m : objects.models()) {
-    h.String(m.name);
-    h.Pod<std::uint8_t>(m.symmetric_about_z);
-    h.Pod<std::uint64_t>(m.mesh.vertices_m.size());
-    h.Bytes(m.mesh.vertices_m.data(), m.mesh.vertices_m.size() * sizeof(Eigen::Vector3f));
-    h.Pod<std::uint64_t>(m.mesh.triangles.size());
-    h.Bytes(m.mesh.triangles.data(), m.mesh.triangles.size() * sizeof(Eigen::Vector3i));
-  }
-  return "recognition-" + h.Hex() + ".vdb";
-}
-
 std::string DefaultCacheDir() {
   if (const char* d = std::getenv("VANTAGE_CACHE_DIR"); d && *d) return d;
   if (const char* home = std::getenv("HOME"); home && *home) return std::string(home) + "/.cache/vantage";
@@ -148,7 +133,7 @@ Result<std::shared_ptr<const LoadedDatabase>> LoadOrTrainDatabase(const Database
   } else {
     VANTAGE_RETURN_IF_ERROR(source.training.Validate());
     std::string cached;
-    if (!source.cache_dir.empty()) cached = (fs::path(source.cache_dir) / CacheFileName(*objects, source.training)).string();
+    if (!source.cache_dir.empty()) cached = (fs::path(source.cache_dir) / RecognitionDatabaseCacheName(*objects, source.training)).string();
     if (!cached.empty() && fs::exists(cached)) {
       spdlog::info("loading the cached recognition database '{}'", cached);
       auto db = RecognitionDatabase::Load(cached);

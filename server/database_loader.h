@@ -63,12 +63,6 @@ struct LoadProgress {
 Result<std::shared_ptr<const LoadedDatabase>> LoadOrTrainDatabase(const DatabaseSource& source,
                                                                   LoadProgress* progress = nullptr);
 
-// The cache file name for these models and options:
-// "recognition-<16 hex digits>.vdb", the hash covering the database format
-// version, the options' fields as the database file lists them
-// (VisitFields of RecognitionDatabaseOptions), and each model's name and
-// mesh. Thread counts are left out: they do not change the result.
-std::string CacheFileName(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options);
 // $VANTAGE_CACHE_DIR, else $HOME/.cache/vantage, else "" (no cache).
 std::string DefaultCacheDir();
 // "fnv1a64:<hex>" of a file's bytes.

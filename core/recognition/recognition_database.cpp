@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/common/binary_io.h"
+#include "core/common/fnv1a.h"
 #include "core/common/parallel.h"
 #include "core/common/random.h"
 #include "core/recognition/segmentation.h"
@@ -175,6 +176,21 @@ Result<RecognitionDatabase> RecognitionDatabase::Load(const std::string& path) {
   if (!r.ok()) return DataLoss(what + " is truncated or corrupt (templates)");
   VANTAGE_ASSIGN_OR_RETURN(db.tree_, VpTree::Load(f));
   return db;
+}
+
+std::string RecognitionDatabaseCacheName(const ObjectDatabase& objects, const RecognitionDatabaseOptions& o) {
+  Fnv1a h;
+  h.Pod<std::int32_t>(RecognitionDatabase::kFormatVersion);
+  WriteFields(h, o);
+  for (const auto& m : objects.models()) {
+    h.String(m.name);
+    h.Pod<std::uint8_t>(m.symmetric_about_z);
+    h.Pod<std::uint64_t>(m.mesh.vertices_m.size());
+    h.Bytes(m.mesh.vertices_m.data(), m.mesh.vertices_m.size() * sizeof(Eigen::Vector3f));
+    h.Pod<std::uint64_t>(m.mesh.triangles.size());
+    h.Bytes(m.mesh.triangles.data(), m.mesh.triangles.size() * sizeof(Eigen::Vector3i));
+  }
+  return "recognition-" + h.Hex() + ".vdb";
 }
 
 }  // namespace vantage

@@ -80,4 +80,11 @@ class RecognitionDatabase {
   VpTree tree_;
 };
 
+// The cache file name of a database trained from these models with these
+// options: "recognition-<16 hex digits>.vdb", the hash covering the format
+// version, the options' fields as the database file lists them (VisitFields
+// of RecognitionDatabaseOptions), and each model's name and mesh. Thread
+// counts are left out: they do not change the result.
+std::string RecognitionDatabaseCacheName(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options);
+
 }  // namespace vantage

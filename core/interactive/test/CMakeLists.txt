@@ -1,1 +1,3 @@
 vantage_test(particle_filter_test SOURCES particle_filter_test.cpp LIBS vantage_interactive)
+vantage_test(rollout_test SOURCES rollout_test.cpp LIBS vantage_interactive)
+vantage_test(interactive_session_test SOURCES interactive_session_test.cpp LIBS vantage_interactive)
