@@ -19,12 +19,18 @@ find_package(SQLite3 REQUIRED)
 add_library(vantage_session_store session_store.cpp sqlite_session_store.cpp)
 target_link_libraries(vantage_session_store PUBLIC vantage_common PRIVATE SQLite::SQLite3)
 
-# The session service: per-mode sessions (active_mode), their registry over
-# the store, the shared planning models, the remote classifier, the RPCs.
-add_library(vantage_session_service session_service.cpp session_mode.cpp active_mode.cpp interactive_mode.cpp
-            planning_cache.cpp remote_classifier.cpp session_registry.cpp)
+# The registry of live sessions over the store, and the session interface
+# (session_mode.h) each mode implements; no core capability, no gRPC server.
+add_library(vantage_session_registry session_registry.cpp session_mode.cpp)
+target_link_libraries(vantage_session_registry PUBLIC vantage_session_store vantage_common vantage_proto)
+
+# The session service: per-mode sessions (active_mode, interactive_mode), the
+# shared planning models, the remote classifier, the RPCs.
+add_library(vantage_session_service session_service.cpp view_input.cpp active_mode.cpp interactive_mode.cpp
+            planning_cache.cpp remote_classifier.cpp)
 target_link_libraries(vantage_session_service
-  PUBLIC vantage_recognition_service vantage_session_store vantage_active vantage_interactive vantage_proto gRPC::grpc++
+  PUBLIC vantage_session_registry vantage_recognition_service vantage_session_store vantage_active vantage_interactive
+         vantage_proto gRPC::grpc++
   PRIVATE spdlog::spdlog)
 
 add_executable(vantage-session session_main.cpp)

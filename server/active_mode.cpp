@@ -9,6 +9,7 @@
 #include "core/active/policies.h"
 #include "server/proto_convert.h"
 #include "server/rpc_scope.h"
+#include "server/view_input.h"
 
 namespace vantage::server {
 namespace {

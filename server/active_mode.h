@@ -9,6 +9,7 @@
 
 #include "core/active/active_session.h"
 #include "core/active/detector_sensor.h"
+#include "core/active/scene_observation.h"
 #include "server/database_loader.h"
 #include "server/planning_cache.h"
 #include "server/session_mode.h"

@@ -6,6 +6,7 @@
 
 #include "server/proto_convert.h"
 #include "server/rpc_scope.h"
+#include "server/view_input.h"
 
 namespace vantage::server {
 namespace {

@@ -44,9 +44,4 @@ Status CallStopReason(const grpc::ServerContext* context, const std::string& whe
   return Status::Ok();
 }
 
-std::string Clip(const std::string& s, std::size_t max_chars) {
-  if (s.size() <= max_chars) return s;
-  return s.substr(0, max_chars) + "…(" + std::to_string(s.size()) + " bytes)";
-}
-
 }  // namespace vantage::server

@@ -60,8 +60,4 @@ Status CallStopReason(const grpc::ServerContext* context, const std::string& whe
 // The client's deadline (time_point::max() when none, or without a context).
 std::chrono::system_clock::time_point CallDeadline(const grpc::ServerContext* context);
 
-// A string from a client cut to at most `max_chars` for messages and logs
-// ("abc…(8192 bytes)"): an 8 KB session id must not become an 8 KB status.
-std::string Clip(const std::string& s, std::size_t max_chars = 64);
-
 }  // namespace vantage::server

@@ -1,6 +1,6 @@
 #pragma once
-// The session model of the session server: every mode (ACTIVE now,
-// INTERACTIVE next) is a ModeSession — its state, its snapshot to bytes and
+// The session model of the session server: every mode (ACTIVE,
+// INTERACTIVE) is a ModeSession — its state, its snapshot to bytes and
 // back, and the core calls behind each RPC. The service (session_service.h)
 // finds the session, runs the mode's handler under the session's lock, and
 // the registry (session_registry.h) commits the new snapshot to the store
@@ -9,11 +9,7 @@
 #include <chrono>
 #include <string>
 
-#include "core/active/scene_observation.h"
 #include "core/common/status.h"
-#include "core/geometry/camera.h"
-#include "core/geometry/pose.h"
-#include "core/render/depth_image.h"
 #include "vantage/v1/session.pb.h"
 
 namespace vantage::server {
@@ -41,15 +37,5 @@ class ModeSession {
   // The mode's part of ListSessions.
   virtual void Describe(v1::SessionInfo* info) const = 0;
 };
-
-// The view of an ObserveRequest: a depth image (or an organised cloud) with
-// its intrinsics and the camera pose X_WC in the frame "world".
-struct ViewInput {
-  PinholeCamera camera;
-  DepthImage depth;
-  Pose3 X_WC = Pose3::Identity();
-};
-// INVALID_ARGUMENT naming the field; RESOURCE_EXHAUSTED over `max_pixels`.
-Status DecodeViewInput(const v1::ObserveRequest& request, std::size_t max_pixels, ViewInput* out);
 
 }  // namespace vantage::server

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "server/rpc_scope.h"
+#include "core/common/status.h"
 
 namespace vantage::server {
 

@@ -40,10 +40,6 @@ struct SceneObservation {
   std::vector<ClusterObservation> ForSession() const;
 };
 
-// Asked before each cluster is classified; a non-OK status (DEADLINE_EXCEEDED,
-// CANCELLED) stops the call with that status.
-using StopCheck = std::function<Status()>;
-
 // INVALID_ARGUMENT when the depth image does not match the camera or X_WC is
 // not a rigid transform; the classifier's own errors (other than "could not
 // be described", which reads as no detection) are returned.

@@ -28,4 +28,9 @@ std::string Status::ToString() const {
   return std::string(StatusCodeName(code_)) + ": " + message_;
 }
 
+std::string Clip(const std::string& s, std::size_t max_chars) {
+  if (s.size() <= max_chars) return s;
+  return s.substr(0, max_chars) + "…(" + std::to_string(s.size()) + " bytes)";
+}
+
 }  // namespace vantage

@@ -3,6 +3,7 @@
 // return Status or Result<T>. Nothing in core aborts the process on bad input;
 // the servers map StatusCode to grpc::StatusCode in one place.
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -85,6 +86,15 @@ class [[nodiscard]] Result {
  private:
   std::variant<T, Status> v_;
 };
+
+// Asked by long work at its checkpoints (before each cluster is classified,
+// between rollouts); a non-OK status (DEADLINE_EXCEEDED, CANCELLED) stops the
+// work with that status.
+using StopCheck = std::function<Status()>;
+
+// A string from a client cut to at most `max_chars` for messages and logs
+// ("abc…(8192 bytes)"): an 8 KB session id must not become an 8 KB status.
+std::string Clip(const std::string& s, std::size_t max_chars = 64);
 
 }  // namespace vantage
 

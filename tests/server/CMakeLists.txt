@@ -24,4 +24,4 @@ set_tests_properties(session_server PROPERTIES TIMEOUT 600
 # The session registry over the memory and SQLite stores, with a test mode
 # (no servers, no models): expiry on an injected clock, restarts, replicas.
 find_package(SQLite3 REQUIRED)
-vantage_test(session_registry_test SOURCES session_registry_test.cpp LIBS vantage_session_service SQLite::SQLite3)
+vantage_test(session_registry_test SOURCES session_registry_test.cpp LIBS vantage_session_registry SQLite::SQLite3)
