@@ -12,9 +12,11 @@ add_library(vantage_demo_world active_demo_world.cpp)
 target_link_libraries(vantage_demo_world PUBLIC vantage_sim)
 
 # The `vantage` CLI. It links vantage_recognition for `vantage train` (PCL
-# only through that library) and talks to servers through the client libraries.
+# only through that library) and vantage_interactive for the ground-truth
+# world of `vantage interactive-demo`, and talks to servers through the client
+# libraries.
 add_executable(vantage vantage_main.cpp commands_objects.cpp commands_scene.cpp commands_recognition.cpp
-                       commands_active.cpp cloud_files.cpp)
-target_link_libraries(vantage PRIVATE vantage_demo_world vantage_sim vantage_recognition vantage_recognition_client vantage_session_client
+                       commands_active.cpp commands_interactive.cpp cloud_files.cpp proto_convert.cpp)
+target_link_libraries(vantage PRIVATE vantage_demo_world vantage_interactive vantage_sim vantage_recognition vantage_recognition_client vantage_session_client
                       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS vantage RUNTIME DESTINATION bin)

@@ -15,6 +15,7 @@ void AddObjectsCommands(CLI::App& app);
 void AddSceneCommands(CLI::App& app);  // scene generate, render, demo
 void AddRecognitionCommands(CLI::App& app);  // recognize, models (a server's API), train
 void AddActiveCommands(CLI::App& app);       // active-demo (the session and recognition servers' APIs)
+void AddInteractiveCommands(CLI::App& app);  // interactive-demo (the session server's INTERACTIVE mode)
 
 // Prints "vantage: <message>" and throws CLI::RuntimeError(exit code 1).
 [[noreturn]] void Fail(const Status& status);

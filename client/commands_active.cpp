@@ -18,6 +18,7 @@
 #include <set>
 
 #include "client/commands.h"
+#include "client/proto_convert.h"
 #include "client/active_demo_world.h"
 #include "client/recognition_client.h"
 #include "client/session_client.h"
@@ -34,42 +35,6 @@ using client::Timeout;
 
 constexpr double kPi = std::numbers::pi;
 constexpr Rgb kHighlight{255, 120, 0};
-
-void FailGrpc(const std::string& what, const grpc::Status& st) {
-  std::fprintf(stderr, "vantage: %s: %s\n", what.c_str(), client::ToString(st).c_str());
-  throw CLI::RuntimeError(1);
-}
-
-Timeout Ms(double seconds) { return Timeout(static_cast<long>(std::max(0.0, seconds) * 1000.0)); }
-
-Pose3 FromProto(const v1::Pose& p) {
-  const auto& q = p.rotation();
-  const auto& t = p.translation_m();
-  return MakePose(QuatFromWxyz({q.w(), q.x(), q.y(), q.z()}), Vec3(t.x(), t.y(), t.z()));
-}
-
-v1::Pose ToProto(const Pose3& X_WC) {
-  const auto q = WxyzFromQuat(Quat(X_WC.linear()));
-  const double p[3] = {X_WC.translation().x(), X_WC.translation().y(), X_WC.translation().z()};
-  const double qa[4] = {q[0], q[1], q[2], q[3]};
-  return client::MakeCameraPose(p, qa);
-}
-
-Vec3 FromProto(const v1::Vector3& v) { return {v.x(), v.y(), v.z()}; }
-
-std::vector<std::uint16_t> DepthMm(const DepthImage& d) {
-  std::vector<std::uint16_t> mm(d.depth_m.size());
-  for (size_t i = 0; i < mm.size(); ++i)
-    mm[i] = static_cast<std::uint16_t>(std::lround(std::clamp(d.depth_m[i] * 1000.0, 0.0, 65535.0)));
-  return mm;
-}
-
-double WrapAngle(double a) {
-  a = std::fmod(a + kPi, 2 * kPi);
-  return a < 0 ? a + kPi : a - kPi;
-}
-
-double Yaw(const Pose3& X_WO) { return std::atan2(X_WO.linear()(1, 0), X_WO.linear()(0, 0)); }
 
 // The scene object nearest (on the table) to a centroid, within 12 cm; −1 if none.
 int NearestSceneObject(const Scene& scene, const Vec3& centroid_W) {
@@ -113,12 +78,6 @@ std::string TruthHypothesis(const SceneObject& o, const v1::CreateSessionRespons
     if (d < best_d) best_d = d, best = h.name();
   }
   return best;
-}
-
-std::string Fixed(double v, int digits = 2) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
 }
 
 // The depth in grey, the object under evaluation tinted, a caption on top.
@@ -253,7 +212,7 @@ void RunActiveDemo(const ActiveDemoArgs& a) {
     const RenderOutput view = OrFail(renderer->Render(camera, X_WC, ro, noise, world.NoiseSeed(step)));
     v1::ObserveResponse observed;
     if (auto st =
-            sessions->ObserveDepthMm(id, DepthMm(view.depth), intrinsics, ToProto(X_WC), &observed, Ms(a.timeout_s));
+            sessions->ObserveDepthMm(id, DepthMm(view.depth), intrinsics, ToProto(X_WC, "camera"), &observed, Ms(a.timeout_s));
         !st.ok())
       FailGrpc("Observe", st);
     const Vec3 eye = X_WC.translation();

@@ -18,6 +18,7 @@
 
 #include "client/cloud_files.h"
 #include "client/commands.h"
+#include "client/proto_convert.h"
 #include "client/recognition_client.h"
 #include "core/recognition/recognition_database.h"
 #include "core/render/image_io.h"
@@ -29,13 +30,6 @@ namespace {
 using client::RecognitionClient;
 using client::Timeout;
 
-void FailGrpc(const std::string& what, const grpc::Status& st) {
-  std::fprintf(stderr, "vantage: %s: %s\n", what.c_str(), client::ToString(st).c_str());
-  throw CLI::RuntimeError(1);
-}
-
-Timeout Ms(double seconds) { return Timeout(static_cast<long>(std::max(0.0, seconds) * 1000.0)); }
-
 std::unique_ptr<RecognitionClient> ConnectAndWait(const std::string& server, double wait_s) {
   auto client = RecognitionClient::Connect(server);
   if (wait_s > 0) {
@@ -44,12 +38,6 @@ std::unique_ptr<RecognitionClient> ConnectAndWait(const std::string& server, dou
     if (grpc::Status st = client->WaitForServing(Ms(wait_s)); !st.ok()) FailGrpc(server, st);
   }
   return client;
-}
-
-Pose3 FromProto(const v1::Pose& p) {
-  const auto& q = p.rotation();
-  const auto& t = p.translation_m();
-  return MakePose(QuatFromWxyz({q.w(), q.x(), q.y(), q.z()}), Vec3(t.x(), t.y(), t.z()));
 }
 
 v1::CameraIntrinsics ToProto(const PinholeCamera& c) {

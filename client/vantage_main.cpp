@@ -26,13 +26,14 @@ const ObjectDatabase& SelectDatabase(const std::string& models_dir, double scale
 int main(int argc, char** argv) {
   CLI::App app{"vantage — active and interactive 3D object recognition.\n"
                "Objects, tabletop scenes and depth rendering of the simulated world; training and querying\n"
-               "a recognition server; an active recognition demo against the session server."};
+               "a recognition server; active and interactive recognition demos against the session server."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "vantage 0.1.0");
   vantage::cli::AddObjectsCommands(app);
   vantage::cli::AddSceneCommands(app);
   vantage::cli::AddRecognitionCommands(app);
   vantage::cli::AddActiveCommands(app);
+  vantage::cli::AddInteractiveCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

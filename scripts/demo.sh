@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Sets everything up on a fresh Debian 12 machine and runs the demo on the
-# built-in object database: active recognition of a cluttered tabletop scene.
-# A simulated robot with a depth camera is driven over gRPC by the two
-# servers — vantage-recognition (the VP-Tree) and vantage-session (beliefs and
-# the next best view) — until every object is decided. Pictures of every step
-# (camera view, object under evaluation, its belief) in ./vantage-demo/active/,
-# the settled scene from four views in ./vantage-demo/scene/.
+# built-in object database: active recognition of a cluttered tabletop scene,
+# then interactive recognition. A simulated robot with a depth camera is
+# driven over gRPC by the two servers — vantage-recognition (the VP-Tree) and
+# vantage-session (beliefs, the next best view and the next best push) — until
+# every object is decided; then it pushes clutter until it has found the
+# impact wrench hidden behind it (10 pushes). Pictures of every step in
+# ./vantage-demo/active/ (camera view, object under evaluation, its belief)
+# and ./vantage-demo/interactive/ (particles, next push, pose error), the
+# settled scene from four views in ./vantage-demo/scene/.
 #
 # First run: the recognition database is trained (~1 min) and the observation
 # model learned in simulation (VANTAGE_DEMO_OBS_VIEWS x VANTAGE_DEMO_OBS_SAMPLES
@@ -52,3 +55,4 @@ SES="$ADDR"
 echo "waiting for the session server (first run: the observation model, ~10 min; progress in $OUT/session.log)..."
 "$BUILD_DIR/client/vantage" active-demo --recognition "$REC" --session "$SES" --seed 3 --out "$OUT/active" \
   --wait-s 7200 "$@"
+"$BUILD_DIR/client/vantage" interactive-demo --recognition "$REC" --session "$SES" --seed 2 --out "$OUT/interactive"

@@ -174,9 +174,15 @@ grpc::Status SessionServiceImpl::Observe(grpc::ServerContext* context, const v1:
         registry_.Change(*live, [&](ModeSession& s) { return s.Observe(*request, call, response); }, &version));
     response->set_session_version(static_cast<std::uint64_t>(version));
     response->set_total_ms(rpc.elapsed_ms());
-    spdlog::info("Observe {}: {} clusters, {} objects updated, table {} in {:.1f} ms", live->id,
-                 response->clusters_size(), response->objects_size(), response->table_found() ? "found" : "not found",
-                 response->total_ms());
+    if (response->has_target())
+      spdlog::info("Observe {}: target belief at ({:.3f}, {:.3f}, {:.3f}) m, core sd {:.1f} cm{} in {:.1f} ms", live->id,
+                   response->target().mean_x_wo().translation_m().x(), response->target().mean_x_wo().translation_m().y(),
+                   response->target().mean_x_wo().translation_m().z(), 100.0 * response->target().core_position_sd_m(),
+                   response->target().converged() ? ", converged" : "", response->total_ms());
+    else
+      spdlog::info("Observe {}: {} clusters, {} objects updated, table {} in {:.1f} ms", live->id,
+                   response->clusters_size(), response->objects_size(), response->table_found() ? "found" : "not found",
+                   response->total_ms());
     return Status::Ok();
   });
 }

@@ -7,6 +7,11 @@ add_test(NAME cli_active_demo
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/active_demo_test.sh $<TARGET_FILE:vantage>
                  $<TARGET_FILE:vantage-recognition> $<TARGET_FILE:vantage-session> ${CMAKE_CURRENT_BINARY_DIR}/active_demo_out)
 set_tests_properties(cli_active_demo PROPERTIES TIMEOUT 600)
+# `vantage interactive-demo` (3 pushes) against vantage-recognition and vantage-session on loopback.
+add_test(NAME cli_interactive_demo
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/interactive_demo_test.sh $<TARGET_FILE:vantage>
+                 $<TARGET_FILE:vantage-recognition> $<TARGET_FILE:vantage-session> ${CMAKE_CURRENT_BINARY_DIR}/interactive_demo_out)
+set_tests_properties(cli_interactive_demo PROPERTIES TIMEOUT 600)
 
 # deploy/: every YAML and JSON file parses and agrees with the server sources
 # (ports, metric names); static, no network.

@@ -16,28 +16,8 @@ OUT="$4"
 PY=/usr/bin/python3
 rm -rf "$OUT" && mkdir -p "$OUT/models"
 source "$(dirname "$0")/../lib/checks.sh"
-is_png_rgb() { [ "$(od -An -tx1 -j24 -N2 "$1" | tr -d ' ')" = "0802" ]; }   # bit depth 8, colour type 2
-finish() {
-  echo
-  echo "active demo: $pass passed, $fail failed"
-  [ "$fail" -eq 0 ]
-  exit $?
-}
-# start NAME BINARY ARGS...: runs a server on port 0 and sets ADDR from its port file.
-PIDS=()
-trap 'for p in "${PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done' EXIT
-start() {
-  local name="$1" bin="$2"; shift 2
-  timeout -s TERM 900 "$bin" --listen 127.0.0.1:0 --metrics-listen "" --port-file "$OUT/$name.port.json" "$@" \
-    >"$OUT/$name.log" 2>&1 &
-  PIDS+=($!)
-  for _ in $(seq 300); do [ -s "$OUT/$name.port.json" ] && break; sleep 0.1; done
-  if [ ! -s "$OUT/$name.port.json" ]; then
-    fail=$((fail + 1)); echo "FAIL $name did not start"; sed 's/^/     /' "$OUT/$name.log"; finish
-  fi
-  ADDR=$($PY -c "import json; print(json.load(open('$OUT/$name.port.json'))['address'])")
-  echo "     $name at $ADDR"
-}
+SUITE="active demo"
+source "$(dirname "$0")/../lib/servers.sh"
 
 for m in bottles handlebottle vases; do
   check "export $m" "$V" objects export "$m" --out "$OUT/models/$m.ply"

@@ -1,0 +1,29 @@
+# Shared helpers for the end-to-end tests that start servers. Source it after
+# tests/lib/checks.sh, with OUT (a folder for logs), PY (python3) and SUITE
+# (the name in the summary line) set. It defines:
+#   start NAME BINARY ARGS...  runs a server on 127.0.0.1 port 0 (killed after
+#                              900 s by `timeout`, and by SIGTERM when the
+#                              script exits) and sets ADDR from its port file
+#   finish                     prints the summary and exits (0: no failure)
+#   is_png_rgb FILE            an 8-bit RGB PNG
+is_png_rgb() { [ "$(od -An -tx1 -j24 -N2 "$1" | tr -d ' ')" = "0802" ]; }   # bit depth 8, colour type 2
+finish() {
+  echo
+  echo "$SUITE: $pass passed, $fail failed"
+  [ "$fail" -eq 0 ]
+  exit $?
+}
+PIDS=()
+trap 'for p in "${PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done' EXIT
+start() {
+  local name="$1" bin="$2"; shift 2
+  timeout -s TERM 900 "$bin" --listen 127.0.0.1:0 --metrics-listen "" --port-file "$OUT/$name.port.json" "$@" \
+    >"$OUT/$name.log" 2>&1 &
+  PIDS+=($!)
+  for _ in $(seq 300); do [ -s "$OUT/$name.port.json" ] && break; sleep 0.1; done
+  if [ ! -s "$OUT/$name.port.json" ]; then
+    fail=$((fail + 1)); echo "FAIL $name did not start"; sed 's/^/     /' "$OUT/$name.log"; finish
+  fi
+  ADDR=$($PY -c "import json; print(json.load(open('$OUT/$name.port.json'))['address'])")
+  echo "     $name at $ADDR"
+}
