@@ -180,6 +180,13 @@ void PrintResponse(const v1::RecognizeResponse& r) {
                 d.icp_rmse_m() * 1000, Hex(c).c_str());
     PrintPose("X_CO", d.x_co());
     if (d.has_x_wo()) PrintPose("X_WO", d.x_wo());
+    // A model trained from a mesh file: the pose of the file's own frame too.
+    const auto& a = d.x_co().translation_m();
+    const auto& b = d.x_cm().translation_m();
+    if (std::abs(a.x() - b.x()) + std::abs(a.y() - b.y()) + std::abs(a.z() - b.z()) > 1e-9) {
+      PrintPose("X_CM", d.x_cm());
+      if (d.has_x_wm()) PrintPose("X_WM", d.x_wm());
+    }
   }
   for (const auto& c : r.clusters()) {
     std::printf("  cluster %d: %d points, %d features, centroid (%+.3f, %+.3f, %+.3f) m:", c.cluster(), c.num_points(),
@@ -330,10 +337,14 @@ void AddRecognitionCommands(CLI::App& app) {
     std::printf("%d models, %u templates (%u viewpoints each at %.2f m, %s descriptors); database %s\n", r.models_size(),
                 r.num_templates(), r.viewpoints_per_model(), r.view_sphere_radius_m(), r.descriptor_kind().c_str(),
                 r.database_id().c_str());
-    for (const auto& i : r.models())
+    for (const auto& i : r.models()) {
       std::printf("%-14s %.3f x %.3f x %.3f m  %6.3f kg  %6u triangles%s  %s\n", i.name().c_str(), i.size_m().x(),
                   i.size_m().y(), i.size_m().z(), i.mass_kg(), i.triangle_count(),
                   i.symmetric_about_z() ? "  symmetric" : "", i.description().c_str());
+      const auto& t = i.x_mo().translation_m();
+      if (t.x() != 0 || t.y() != 0 || t.z() != 0)
+        std::printf("%-14s object frame at (%+.4f, %+.4f, %+.4f) m in the file's frame\n", "", t.x(), t.y(), t.z());
+    }
   });
 
   // --- train

@@ -32,6 +32,7 @@ struct ModelSummary {
   Eigen::Vector3d size_m = Eigen::Vector3d::Zero();  // mesh bounds in the object frame
   double mass_kg = 0;
   bool symmetric_about_z = false;
+  Pose3 X_MO = Pose3::Identity();  // object frame in the model (file) frame
   int triangle_count = 0;
 };
 

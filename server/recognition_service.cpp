@@ -208,10 +208,14 @@ grpc::Status RecognitionServiceImpl::Recognize(grpc::ServerContext* context, con
     for (const Detection& d : result->detections) {
       if (!(*keep)[d.model_index]) continue;
       v1::Detection* out = response->add_detections();
-      const std::string child = "object/" + d.model + "#" + std::to_string(instances[d.model]++);
+      const std::string instance = d.model + "#" + std::to_string(instances[d.model]++);
       out->set_model(d.model);
-      SetPose(d.X_CO, "camera", child, out->mutable_x_co());
-      if (X_WC) SetPose(*X_WC * d.X_CO, world, child, out->mutable_x_wo());
+      SetPose(d.X_CO, "camera", "object/" + instance, out->mutable_x_co());
+      SetPose(d.X_CM, "camera", "model/" + instance, out->mutable_x_cm());
+      if (X_WC) {
+        SetPose(*X_WC * d.X_CO, world, "object/" + instance, out->mutable_x_wo());
+        SetPose(*X_WC * d.X_CM, world, "model/" + instance, out->mutable_x_wm());
+      }
       out->set_score(d.score);
       out->set_support_fraction(d.support_fraction);
       out->set_vp_tree_score(d.vp_tree_score);
@@ -297,6 +301,7 @@ grpc::Status RecognitionServiceImpl::ListModels(grpc::ServerContext*, const v1::
     out->set_mass_kg(m.mass_kg);
     out->set_symmetric_about_z(m.symmetric_about_z);
     out->set_triangle_count(static_cast<std::uint32_t>(m.triangle_count));
+    SetPose(m.X_MO, "model/" + m.name, "object/" + m.name, out->mutable_x_mo());
   }
   const auto& o = db->database->options();
   response->set_database_id(db->id);

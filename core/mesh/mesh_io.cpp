@@ -186,9 +186,10 @@ Status SaveMesh(const TriangleMesh& mesh, const std::string& path) {
 
 Result<ObjectModel> LoadObjectModel(const std::string& path, const MeshImportOptions& options, double density) {
   MeshImportOptions opt = options;
-  opt.place_on_ground = true;
+  opt.place_on_ground = false;  // below, keeping the move: poses are reported in the file's frame too
   VANTAGE_ASSIGN_OR_RETURN(TriangleMesh mesh, LoadMesh(path, opt));
   ObjectModel model;
+  model.X_MO = PlaceOnGround(mesh).inverse();
   model.name = Lower(fs::path(path).stem().string());
   model.description = "imported from " + path;
   model.stated_size_m = mesh.Bounds().size_m();

@@ -25,7 +25,8 @@ Result<TriangleMesh> LoadMesh(const std::string& path, const MeshImportOptions& 
 Status SaveMesh(const TriangleMesh& mesh, const std::string& path);
 
 // A model from a mesh file: the name is the file's stem, the mesh is placed
-// on the ground, mass from the volume at the given density.
+// on the ground (X_MO records the move from the file's frame), mass from the
+// volume at the given density.
 Result<ObjectModel> LoadObjectModel(const std::string& path, const MeshImportOptions& options = {},
                                     double density_kg_m3 = 500.0);
 

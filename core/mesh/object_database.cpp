@@ -43,10 +43,12 @@ std::vector<std::string> ObjectDatabase::names() const {
   return out;
 }
 
-void PlaceOnGround(TriangleMesh& mesh) {
+Pose3 PlaceOnGround(TriangleMesh& mesh) {
   const Aabb b = mesh.Bounds();
   const Eigen::Vector3d shift(-b.center_m().x(), -b.center_m().y(), -b.min_m.z());
-  mesh.Transform(MakePose(Mat3::Identity(), shift));
+  const Pose3 X_OM = MakePose(Mat3::Identity(), shift);
+  mesh.Transform(X_OM);
+  return X_OM;
 }
 
 }  // namespace vantage

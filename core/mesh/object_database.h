@@ -5,7 +5,10 @@
 //
 // Object frame O of every model: +z up in the model's natural resting pose on
 // a table, origin at the centre of the footprint (the bounding box centre in x
-// and y, the lowest point in z = 0).
+// and y, the lowest point in z = 0). Model frame M: the frame of the mesh file
+// a model came from (its axes and origin, in metres after the import scale);
+// O is M moved so that the rules above hold (no rotation: the file's +z is up).
+// Built-in models have M = O. Poses in core are of O; X_MO converts.
 
 #include <string>
 #include <string_view>
@@ -24,6 +27,7 @@ struct ObjectModel {
   double mass_kg = 0.5;        // for physics
   bool symmetric_about_z = false;  // a body of revolution about +z (ADD-S applies)
   std::string source = "builtin";  // "builtin" or the file it came from
+  Pose3 X_MO = Pose3::Identity();  // the object frame in the model (file) frame; X_CM = X_CO · X_MO⁻¹
 };
 
 class ObjectDatabase {
@@ -51,7 +55,8 @@ class ObjectDatabase {
 std::vector<ObjectModel> BuildBuiltinObjects();
 
 // Moves a mesh into the object-frame convention above (footprint centre at
-// the origin, lowest point at z = 0).
-void PlaceOnGround(TriangleMesh& mesh);
+// the origin, lowest point at z = 0) and returns the move, X_OM (a pure
+// translation): p_O = X_OM · p_M for every vertex p_M of the mesh as given.
+Pose3 PlaceOnGround(TriangleMesh& mesh);
 
 }  // namespace vantage

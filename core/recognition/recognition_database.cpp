@@ -46,6 +46,7 @@ Result<RecognitionDatabase> RecognitionDatabase::Build(const ObjectDatabase& obj
     r.size_m = m.mesh.Bounds().size_m();
     r.diameter_m = m.mesh.Diameter();
     r.symmetric_about_z = m.symmetric_about_z;
+    r.X_MO = m.X_MO;
     r.samples_O = SampleSurface(m.mesh, options.model_samples, DeriveSeed(options.features.seed, db.models_.size()));
     db.models_.push_back(std::move(r));
   }
@@ -112,6 +113,7 @@ Status RecognitionDatabase::Save(const std::string& path) const {
     w.Pod(m.size_m);
     w.Pod(m.diameter_m);
     w.Pod<std::uint8_t>(m.symmetric_about_z);
+    w.Pod(m.X_MO.matrix());
     w.Vector(m.samples_O.points_m);
     w.Vector(m.samples_O.normals);
   }
@@ -149,6 +151,7 @@ Result<RecognitionDatabase> RecognitionDatabase::Load(const std::string& path) {
     m.size_m = r.Pod<Eigen::Vector3d>();
     m.diameter_m = r.Pod<double>();
     m.symmetric_about_z = r.Pod<std::uint8_t>() != 0;
+    m.X_MO.matrix() = r.Pod<Eigen::Matrix4d>();
     m.samples_O.points_m = r.Vector<Eigen::Vector3f>();
     m.samples_O.normals = r.Vector<Eigen::Vector3f>();
     db.models_.push_back(std::move(m));
@@ -185,6 +188,7 @@ std::string RecognitionDatabaseCacheName(const ObjectDatabase& objects, const Re
   for (const auto& m : objects.models()) {
     h.String(m.name);
     h.Pod<std::uint8_t>(m.symmetric_about_z);
+    h.Bytes(m.X_MO.matrix().data(), 16 * sizeof(double));
     h.Pod<std::uint64_t>(m.mesh.vertices_m.size());
     h.Bytes(m.mesh.vertices_m.data(), m.mesh.vertices_m.size() * sizeof(Eigen::Vector3f));
     h.Pod<std::uint64_t>(m.mesh.triangles.size());

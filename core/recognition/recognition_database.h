@@ -53,12 +53,13 @@ struct ModelRecord {
   Eigen::Vector3d size_m;
   double diameter_m = 0;          // largest extent, for ADD thresholds
   bool symmetric_about_z = false;
+  Pose3 X_MO = Pose3::Identity(); // object frame in the model's file frame (ObjectModel::X_MO)
   SurfaceSamples samples_O;       // surface points and normals in O
 };
 
 class RecognitionDatabase {
  public:
-  static constexpr int kFormatVersion = 3;  // 3: options written field by field
+  static constexpr int kFormatVersion = 4;  // 3: options written field by field; 4: X_MO
 
   // Renders the templates, computes their features and trains the VP-Tree.
   static Result<RecognitionDatabase> Build(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options,

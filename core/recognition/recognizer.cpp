@@ -351,6 +351,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
   }
   std::stable_sort(result.detections.begin(), result.detections.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  for (Detection& d : result.detections) d.X_CM = d.X_CO * db_->models()[d.model_index].X_MO.inverse();
   result.times.total_ms = Ms(t_start);
   return result;
 }

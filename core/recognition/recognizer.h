@@ -75,6 +75,7 @@ struct Detection {
   int model_index = 0;
   std::string model;
   Pose3 X_CO;                 // object in the camera frame
+  Pose3 X_CM;                 // the model's file frame in the camera frame (X_CO · X_MO⁻¹; = X_CO for built-ins)
   double score = 0;           // verification score (support − w·occlusion), or −VP-Tree score without verification
   double support_fraction = 0;
   double continuation = 0;    // share of its silhouette edges where the observed surface goes on (verification.h)

@@ -177,10 +177,13 @@ def main():
               f"vp-tree {d.vp_tree_score:.3f}  cluster {d.cluster}  view {d.view_index}")
         print(f"      X_CO ({d.X_CO.parent_frame} -> {d.X_CO.child_frame}): p = ({t.x:+.4f}, {t.y:+.4f}, {t.z:+.4f}) m, "
               f"q_wxyz = ({q.w:+.4f}, {q.x:+.4f}, {q.y:+.4f}, {q.z:+.4f})")
-        if d.HasField("X_WO"):
-            t, q = d.X_WO.translation_m, d.X_WO.rotation
-            print(f"      X_WO ({d.X_WO.parent_frame} -> {d.X_WO.child_frame}): p = ({t.x:+.4f}, {t.y:+.4f}, {t.z:+.4f}) m, "
-                  f"q_wxyz = ({q.w:+.4f}, {q.x:+.4f}, {q.y:+.4f}, {q.z:+.4f})")
+        # X_CM: the same pose in the frame of the model's own mesh file.
+        for name in ("X_WO", "X_CM", "X_WM"):
+            if d.HasField(name):
+                p = getattr(d, name)
+                t, q = p.translation_m, p.rotation
+                print(f"      {name} ({p.parent_frame} -> {p.child_frame}): p = ({t.x:+.4f}, {t.y:+.4f}, {t.z:+.4f}) m, "
+                      f"q_wxyz = ({q.w:+.4f}, {q.x:+.4f}, {q.y:+.4f}, {q.z:+.4f})")
     if args.json:
         with open(args.json, "w") as f:
             f.write(json_format.MessageToJson(response, preserving_proto_field_name=True,

@@ -183,6 +183,10 @@ TEST_F(RecognitionServer, ListModelsListsTheModels) {
     EXPECT_EQ(r.models(i).name(), kModels[i]);  // LoadObjectDirectory sorts by name
     EXPECT_GT(r.models(i).triangle_count(), 0u);
     EXPECT_GT(r.models(i).size_m().z(), 0.05);
+    // The files hold the built-in meshes, already in the object frame.
+    EXPECT_EQ(r.models(i).x_mo().parent_frame(), "model/" + kModels[i]);
+    EXPECT_EQ(r.models(i).x_mo().child_frame(), "object/" + kModels[i]);
+    EXPECT_TRUE(FromProto(r.models(i).x_mo()).isApprox(Pose3::Identity(), 1e-6));
   }
   EXPECT_EQ(r.viewpoints_per_model(), static_cast<unsigned>(kViewpoints));
   EXPECT_EQ(r.num_templates(), kModels.size() * kViewpoints);
@@ -215,6 +219,13 @@ TEST_F(RecognitionServer, RecognizeFindsTheWatercanAndItsPose) {
     EXPECT_EQ(d.x_wo().parent_frame(), "world");
     EXPECT_EQ(d.x_wo().child_frame(), child);
     EXPECT_TRUE((w.X_WC * FromProto(d.x_co())).isApprox(FromProto(d.x_wo()), 1e-9));
+    // The model (file) frame: here the same as the object frame.
+    const std::string in_model = "model/" + child.substr(std::string("object/").size());
+    EXPECT_EQ(d.x_cm().parent_frame(), "camera");
+    EXPECT_EQ(d.x_cm().child_frame(), in_model);
+    EXPECT_EQ(d.x_wm().child_frame(), in_model);
+    EXPECT_TRUE(FromProto(d.x_cm()).isApprox(FromProto(d.x_co()), 1e-5));
+    EXPECT_TRUE((w.X_WC * FromProto(d.x_cm())).isApprox(FromProto(d.x_wm()), 1e-9));
     EXPECT_GT(d.score(), 0);
     EXPECT_GE(d.cluster(), 0);
     EXPECT_LT(d.cluster(), r.clusters_size());

@@ -105,6 +105,33 @@ TEST_F(MeshIoTest, DirectoryBecomesADatabase) {
   EXPECT_EQ(LoadObjectDirectory(Path("none")).status().code(), StatusCode::kNotFound);
 }
 
+TEST_F(MeshIoTest, AnImportedModelRecordsItsFileFrame) {
+  // A box whose file puts it off the origin and turned about +z: the model's
+  // mesh is re-centred, and X_MO maps the re-centred vertices back onto the
+  // file's own coordinates exactly.
+  TriangleMesh box = mesh::Box({0.2, 0.1, 0.05});
+  const Pose3 X_file = MakePose(Mat3(Eigen::AngleAxisd(0.7, Vec3::UnitZ())), Vec3(0.3, -0.2, 0.15));
+  box.Transform(X_file);
+  ASSERT_TRUE(SaveMesh(box, Path("offset.ply")).ok());
+  auto model = LoadObjectModel(Path("offset.ply"));
+  ASSERT_TRUE(model.ok()) << model.status().ToString();
+  const Aabb b = model->mesh.Bounds();
+  EXPECT_NEAR(b.center_m().x(), 0, 1e-6);
+  EXPECT_NEAR(b.center_m().y(), 0, 1e-6);
+  EXPECT_NEAR(b.min_m.z(), 0, 1e-6);
+  EXPECT_TRUE(model->X_MO.linear().isApprox(Mat3::Identity()));  // the file's +z stays up
+  auto file = LoadMesh(Path("offset.ply"));
+  ASSERT_TRUE(file.ok());
+  ASSERT_EQ(file->vertices_m.size(), model->mesh.vertices_m.size());
+  for (size_t i = 0; i < file->vertices_m.size(); ++i) {
+    const Vec3 back = model->X_MO * model->mesh.vertices_m[i].cast<double>();
+    EXPECT_LT((back - file->vertices_m[i].cast<double>()).norm(), 1e-6) << "vertex " << i;
+  }
+  // Built-in models have no other frame.
+  for (const auto& m : ObjectDatabase::Builtin().models())
+    EXPECT_TRUE(m.X_MO.isApprox(Pose3::Identity())) << m.name;
+}
+
 TEST_F(MeshIoTest, SaveRejectsUnknownExtension) {
   EXPECT_EQ(SaveMesh(mesh::Box({1, 1, 1}), Path("x.xyz")).code(), StatusCode::kInvalidArgument);
 }

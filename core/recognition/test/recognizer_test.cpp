@@ -7,6 +7,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "core/mesh/mesh_io.h"
 #include "core/render/noise.h"
 #include "core/sim/scene_generator.h"
 #include "core/sim/scene_renderer.h"
@@ -168,6 +169,64 @@ TEST(Recognizer, FindsTheTargetOnATableWithItsPose) {
     }
   }
   EXPECT_GE(found, trials - 1) << "the watercan's pose was recovered in " << found << " of " << trials << " scenes";
+}
+
+TEST(Recognizer, PosesOfAnImportedModelAreInItsFilesFrame) {
+  // The watercan written to files that move and turn it. Whatever frame a
+  // file uses, the pose reported in it (X_CM) is the true pose of the object
+  // moved and turned by the same transform: X_CM = X_CO_true · T⁻¹. The
+  // pipeline itself misses some views of the watercan (from behind, azimuths
+  // 2.4-4 rad here, it often takes a flipped pose), so each file is tried from
+  // three views on its spout side and must be found in two.
+  const ObjectModel& can = *ObjectDatabase::Builtin().Find("watercan");
+  const std::vector<std::pair<std::string, Pose3>> files = {
+      {"moved", MakePose(Mat3::Identity(), Vec3(0.12, -0.3, 0.05))},
+      {"turned", MakePose(Mat3(Eigen::AngleAxisd(0.9, Vec3::UnitZ())), Vec3(-0.4, 0.25, -0.1))}};
+  SceneGeneratorOptions so;
+  so.seed = 100;
+  so.num_objects = 0;
+  so.target = TargetPlacement{"watercan", 0, 0, 0.0, false};
+  auto scene = GenerateScene(SmallObjects(), so);
+  ASSERT_TRUE(scene.ok()) << scene.status().ToString();
+  auto sr = SceneRenderer::Create(*scene, SmallObjects());
+  ASSERT_TRUE(sr.ok());
+  const PinholeCamera cam;
+  const Pose3 X_WO_true = scene->objects[scene->TargetIndex()].X_WO;
+
+  for (const auto& [name, T_FO] : files) {
+    TriangleMesh in_file = can.mesh;
+    in_file.Transform(T_FO);  // p_F = T · p_O
+    const std::string path = TempFile(name + ".ply");
+    ASSERT_TRUE(SaveMesh(in_file, path).ok());
+    auto model = LoadObjectModel(path);
+    std::filesystem::remove(path);
+    ASSERT_TRUE(model.ok()) << model.status().ToString();
+    ObjectDatabase objects;
+    ASSERT_TRUE(objects.Add(*model).ok());
+    RecognitionDatabaseOptions o;
+    auto built = RecognitionDatabase::Build(objects, o);  // the default 48 views
+    ASSERT_TRUE(built.ok()) << built.status().ToString();
+    EXPECT_TRUE(built->models()[0].X_MO.isApprox(model->X_MO));
+    auto rec = Recognizer::Create(std::make_shared<const RecognitionDatabase>(std::move(built).value()), objects);
+    ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+    int found = 0;
+    for (double azimuth : {0.4, 0.8, 1.6}) {
+      const Pose3 X_WC = CameraLookingAt(Vec3(0, 0, 0.1), 1.0, azimuth, 0.6);
+      auto out = (*sr)->Render(cam, X_WC);
+      ASSERT_TRUE(out.ok());
+      auto result = (*rec)->Recognize(out->depth, cam);
+      ASSERT_TRUE(result.ok()) << result.status().ToString();
+      const Pose3 X_CF_true = X_WC.inverse() * X_WO_true * T_FO.inverse();
+      bool hit = false;
+      for (const Detection& d : result->detections) {
+        EXPECT_TRUE(d.X_CM.isApprox(d.X_CO * model->X_MO.inverse())) << name;
+        hit |= (d.X_CM.translation() - X_CF_true.translation()).norm() < 0.02 &&
+               RotationAngle(d.X_CM.linear(), X_CF_true.linear()) < 10 * M_PI / 180;
+      }
+      found += hit;
+    }
+    EXPECT_GE(found, 2) << name << ": the pose in the file's frame was right from " << found << " of 3 views";
+  }
 }
 
 TEST(Recognizer, RejectsADepthImageThatDoesNotMatchTheCamera) {
