@@ -16,7 +16,7 @@ target_link_libraries(vantage_demo_world PUBLIC vantage_sim)
 # world of `vantage interactive-demo`, and talks to servers through the client
 # libraries.
 add_executable(vantage vantage_main.cpp commands_objects.cpp commands_scene.cpp commands_recognition.cpp
-                       commands_active.cpp commands_interactive.cpp cloud_files.cpp proto_convert.cpp)
+                       commands_active.cpp commands_interactive.cpp cloud_files.cpp proto_convert.cpp bop_csv.cpp)
 target_link_libraries(vantage PRIVATE vantage_demo_world vantage_interactive vantage_sim vantage_recognition vantage_recognition_client vantage_session_client
                       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS vantage RUNTIME DESTINATION bin)

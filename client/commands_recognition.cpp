@@ -16,6 +16,7 @@
 #include <optional>
 #include <thread>
 
+#include "client/bop_csv.h"
 #include "client/cloud_files.h"
 #include "client/commands.h"
 #include "client/proto_convert.h"
@@ -223,6 +224,8 @@ void AddRecognitionCommands(CLI::App& app) {
     CLI::Option *fx = nullptr, *fy = nullptr, *cx = nullptr, *cy = nullptr;
     double timeout_s = 60, wait_s = 0;
     std::vector<std::string> only;
+    std::string bop_csv;
+    int bop_scene_id = 0, bop_image_id = 0;
   };
   auto a = std::make_shared<RecognizeArgs>();
   auto* r = app.add_subcommand("recognize",
@@ -241,6 +244,10 @@ void AddRecognitionCommands(CLI::App& app) {
   r->add_option("--models", a->models_dir, "Mesh directory for drawing (default: the built-in models)");
   r->add_option("--scale", a->scale, "Scale of the mesh files")->capture_default_str();
   r->add_option("--only", a->only, "Report only these models (the request's model_filter)");
+  r->add_option("--bop-csv", a->bop_csv,
+                "Append the detections to this CSV in the BOP challenge's result format (poses X_CM, mm)");
+  r->add_option("--bop-scene-id", a->bop_scene_id, "scene_id of the --bop-csv rows")->capture_default_str();
+  r->add_option("--bop-image-id", a->bop_image_id, "im_id of the --bop-csv rows")->capture_default_str();
   r->add_option("--timeout-s", a->timeout_s, "Deadline of the call, seconds (0 = none)")->capture_default_str();
   r->add_option("--wait-s", a->wait_s, "First wait this long for the server to report SERVING (0 = do not wait)")
       ->capture_default_str();
@@ -311,6 +318,15 @@ void AddRecognitionCommands(CLI::App& app) {
     if (!a->json_out.empty()) {
       WriteJson(response, a->json_out);
       std::printf("wrote %s\n", a->json_out.c_str());
+    }
+    if (!a->bop_csv.empty()) {
+      v1::ListModelsResponse models;
+      if (grpc::Status ls = client->ListModels(&models, Ms(a->timeout_s)); !ls.ok()) FailGrpc("ListModels on " + a->server, ls);
+      std::vector<std::string> names;
+      for (const auto& m : models.models()) names.push_back(m.name());
+      OrFail(AppendBopCsv(a->bop_csv, a->bop_scene_id, a->bop_image_id, response, names, ms / 1000.0));
+      std::printf("appended %d row(s) to %s (scene %d, image %d)\n", response.detections_size(), a->bop_csv.c_str(),
+                  a->bop_scene_id, a->bop_image_id);
     }
     if (!a->out_png.empty()) {
       ObjectDatabase storage;

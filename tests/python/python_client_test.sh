@@ -62,6 +62,29 @@ t = cans[0]["X_WO"]["translation_m"]  # the scene puts the watercan at the world
 assert math.hypot(t["x"], t["y"]) < 0.02, t
 print(len(py["detections"]), "identical detections")
 EOF
+check "BOP CSV, two images" bash -c "rm -f '$OUT/bop.csv' && for im in 0 1; do '$V' recognize --server '$ADDR' '$OUT/view_depth.png' --camera-json '$OUT/view_camera.json' --bop-csv '$OUT/bop.csv' --bop-scene-id 7 --bop-image-id \$im > /dev/null || exit 1; done"
+check "BOP CSV reads back: header, one row per detection, the watercan's X_CM in mm" "$PY" - "$OUT/bop.csv" "$OUT/cpp.json" <<'EOF'
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+cpp = json.load(open(sys.argv[2]))
+dets = cpp["detections"]
+assert list(rows[0].keys()) == ["scene_id", "im_id", "obj_id", "score", "R", "t", "time"], rows[0].keys()
+assert len(rows) == 2 * len(dets), (len(rows), len(dets))
+assert [r["im_id"] for r in rows] == ["0"] * len(dets) + ["1"] * len(dets)
+ids = {"cups": 1, "gastank": 2, "watercan": 3}  # 1 + the index in ListModels
+for r, d in zip(rows, dets + dets):
+    assert r["scene_id"] == "7" and int(r["obj_id"]) == ids[d["model"]], (r, d["model"])
+    R = [float(x) for x in r["R"].split()]
+    t = [float(x) for x in r["t"].split()]
+    assert len(R) == 9 and len(t) == 3 and float(r["time"]) > 0
+    for i in range(3):  # rows of a rotation: unit length, orthogonal
+        for j in range(3):
+            dot = sum(R[3 * i + k] * R[3 * j + k] for k in range(3))
+            assert abs(dot - (i == j)) < 1e-6, (i, j, dot)
+    p = d["X_CM"]["translation_m"]
+    assert all(abs(a - 1000 * p[k]) < 0.01 for a, k in zip(t, "xyz")), (t, p)
+print(len(rows), "rows")
+EOF
 check "organised .pcd cloud finds the watercan" bash -c "'$V' recognize --server '$ADDR' '$OUT/view_cloud.pcd' --camera-json '$OUT/view_camera.json' | grep -q '] watercan '"
 check "unorganised .ply cloud finds the watercan" bash -c "'$V' recognize --server '$ADDR' '$OUT/view_cloud.ply' --camera-json '$OUT/view_camera.json' | grep -q '] watercan '"
 check_fails_with "unknown model from the CLI" "NOT_FOUND: model_filter[0]" "$V" recognize --server "$ADDR" \
