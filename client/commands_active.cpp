@@ -336,7 +336,7 @@ void AddActiveCommands(CLI::App& app) {
   c->add_option("--max-measurements", a->max_measurements,
                 "The session decides an object after this many measurements (0 = one per planning view)")
       ->capture_default_str();
-  c->add_option("--noise", a->noise, "Sensor noise: none, gaussian or structured-light")->capture_default_str();
+  c->add_option("--noise", a->noise, "Sensor noise: none, gaussian, structured-light or kinect")->capture_default_str();
   c->add_option("--models", a->models_dir, "Mesh directory of the simulated world (the servers' --models)");
   c->add_option("--scale", a->scale, "Scale of the mesh files")->capture_default_str();
   c->add_option("--wait-s", a->wait_s, "First wait this long for both servers to report SERVING (0 = do not wait)")

@@ -75,20 +75,26 @@ struct NoiseArgs {
   std::string kind = "none";
   double sigma_m = 0.005;
   double max_incidence_deg = 90.0;
+  CLI::Option* max_incidence_flag = nullptr;
   std::uint64_t seed = 0;
   void Add(CLI::App* c, const char* default_kind) {
     kind = default_kind;
-    c->add_option("--noise", kind, "Noise model: none, gaussian (along the ray) or structured-light")->capture_default_str();
-    c->add_option("--sigma-m", sigma_m, "Gaussian noise sigma along the ray, metres")->capture_default_str();
-    c->add_option("--max-incidence-deg", max_incidence_deg, "Drop returns seen at a steeper angle (90 = off)")
+    c->add_option("--noise", kind,
+                  "Noise model: none, gaussian (along the ray), structured-light (axial noise, disparity steps) or "
+                  "kinect (structured-light plus projector shadows, lateral noise, mixed edge pixels, dropout)")
         ->capture_default_str();
+    c->add_option("--sigma-m", sigma_m, "Gaussian noise sigma along the ray, metres")->capture_default_str();
+    max_incidence_flag = c->add_option("--max-incidence-deg", max_incidence_deg,
+                                       "Drop returns seen at a steeper angle (90 = off; kinect: 77 unless given)")
+                             ->capture_default_str();
     c->add_option("--noise-seed", seed, "Seed of the noise")->capture_default_str();
   }
   NoiseOptions Options() const {
-    NoiseOptions n;
-    n.kind = OrFail(ParseNoiseKind(kind));
+    const NoiseKind k = OrFail(ParseNoiseKind(kind));
+    NoiseOptions n = k == NoiseKind::kKinect ? NoiseOptions::Kinect() : NoiseOptions{};
+    n.kind = k;
     n.sigma_m = sigma_m;
-    n.max_incidence_rad = max_incidence_deg * kDeg;
+    if (k != NoiseKind::kKinect || max_incidence_flag->count()) n.max_incidence_rad = max_incidence_deg * kDeg;
     OrFail(n.Validate());
     return n;
   }

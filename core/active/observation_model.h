@@ -85,7 +85,7 @@ void VisitFields(Io& io, S& o) {
   io(o.range_denoise);
   io(o.seed);
 }
-VANTAGE_FIELDS_COUNTED(ObservationModelOptions, 272);
+VANTAGE_FIELDS_COUNTED(ObservationModelOptions, 328);
 
 // The detector's readings of one rendering of an isolated object (its points
 // in the camera frame) for every occlusion state ψ: the points are described

@@ -138,6 +138,141 @@ TEST(GrazingDropout, DropsExactlyThePixelsSeenBeyondTheMaximumIncidence) {
   EXPECT_GT(removed, 1000);
 }
 
+// A synthetic step edge: a nearer rectangle (columns [kLeft, kRight), rows
+// [kTop, kBottom)) at z_near in front of a wall at z_far. No incidence angles.
+constexpr int kLeft = 300, kRight = 400, kTop = 200, kBottom = 280;
+RenderOutput StepEdge(double z_near, double z_far) {
+  const PinholeCamera cam;
+  RenderOutput out;
+  out.depth.width_px = out.labels.width_px = cam.width_px;
+  out.depth.height_px = out.labels.height_px = cam.height_px;
+  out.depth.depth_m.assign(static_cast<size_t>(cam.width_px) * cam.height_px, static_cast<float>(z_far));
+  out.labels.labels.assign(out.depth.depth_m.size(), 1);
+  for (int v = kTop; v < kBottom; ++v)
+    for (int u = kLeft; u < kRight; ++u) {
+      out.depth.depth_m[static_cast<size_t>(v) * cam.width_px + u] = static_cast<float>(z_near);
+      out.labels.labels[static_cast<size_t>(v) * cam.width_px + u] = 2;
+    }
+  return out;
+}
+
+// The Kinect model with every effect off; tests turn one on.
+NoiseOptions KinectOff() {
+  NoiseOptions n = NoiseOptions::Kinect();
+  n.max_incidence_rad = std::numbers::pi / 2;
+  n.axial_a_m = n.axial_b_per_m = n.axial_angle_m = 0;
+  n.disparity_step_px = 0;
+  n.lateral_a_px = n.lateral_b_px = 0;
+  n.projector_side = 0;
+  n.mixed_pixel_probability = n.dropout_probability = 0;
+  return n;
+}
+
+TEST(KinectNoise, ProjectorShadowIsTheDisparityStepWideOnTheProjectorsSide) {
+  const PinholeCamera cam;
+  const double z_near = 1.0, z_far = 1.5;
+  for (int side : {1, -1}) {
+    NoiseOptions n = KinectOff();
+    n.projector_side = side;
+    RenderOutput out = StepEdge(z_near, z_far);
+    ASSERT_TRUE(ApplyDepthNoise(out, cam, n, 1).ok());
+    // Width f·B·(1/z_near − 1/z_far) = 525 · 0.075 / 3 = 13.1 pixels.
+    const int width = static_cast<int>(std::floor(cam.fx_px * n.baseline_m * (1 / z_near - 1 / z_far)));
+    ASSERT_EQ(width, 13);
+    // Projector at +x: shadow left of the rectangle; at −x: right of it.
+    const int first = side > 0 ? kLeft - width : kRight, last = side > 0 ? kLeft - 1 : kRight + width - 1;
+    int wrong = 0;
+    for (int v = 0; v < cam.height_px; ++v)
+      for (int u = 0; u < cam.width_px; ++u) {
+        const bool shadowed = v >= kTop && v < kBottom && u >= first && u <= last;
+        const float z = out.depth.at(u, v);
+        wrong += shadowed ? (z != 0 || out.labels.at(u, v) != 0) : (z == 0);
+      }
+    EXPECT_EQ(wrong, 0) << "side " << side;
+  }
+}
+
+TEST(KinectNoise, AxialSpreadFollowsTheFormulaWithDisparitySteps) {
+  // A plane facing the camera: the depth error has σ_z(z)² plus the
+  // quantisation's Δz²/12, Δz = z²·step / (f·B); a share dropout_probability
+  // of the pixels is missing.
+  const PinholeCamera cam;
+  const NoiseOptions n = NoiseOptions::Kinect();
+  for (double d : {1.0, 1.5}) {
+    const RenderOutput clean = RenderPlane(d);
+    RenderOutput noisy = clean;
+    ASSERT_TRUE(ApplyDepthNoise(noisy, cam, n, 3).ok());
+    double sum2 = 0;
+    int count = 0, dropped = 0, total = 0;
+    for (size_t i = 0; i < clean.depth.depth_m.size(); ++i) {
+      if (clean.depth.depth_m[i] <= 0) continue;
+      ++total;
+      if (noisy.depth.depth_m[i] <= 0) {
+        ++dropped;
+        continue;
+      }
+      const double e = noisy.depth.depth_m[i] - clean.depth.depth_m[i];
+      sum2 += e * e, ++count;
+    }
+    const double sigma_z = n.axial_a_m + n.axial_b_per_m * (d - n.axial_c_m) * (d - n.axial_c_m);
+    const double step_m = d * d * n.disparity_step_px / (cam.fx_px * n.baseline_m);
+    const double expected = std::sqrt(sigma_z * sigma_z + step_m * step_m / 12);
+    EXPECT_NEAR(std::sqrt(sum2 / count), expected, 0.1 * expected) << "depth " << d;
+    const double p = n.dropout_probability, sd = std::sqrt(p * (1 - p) / total);
+    EXPECT_NEAR(static_cast<double>(dropped) / total, p, 5 * sd) << "depth " << d;
+  }
+}
+
+TEST(KinectNoise, MixedPixelsLieBetweenTheSidesAndOnlyBesideEdges) {
+  const PinholeCamera cam;
+  for (double p : {0.0, 1.0}) {
+    NoiseOptions n = KinectOff();
+    n.mixed_pixel_probability = p;
+    RenderOutput out = StepEdge(1.0, 1.5);
+    ASSERT_TRUE(ApplyDepthNoise(out, cam, n, 5).ok());
+    int mixed = 0, away = 0;
+    for (int v = 0; v < cam.height_px; ++v)
+      for (int u = 0; u < cam.width_px; ++u) {
+        const float z = out.depth.at(u, v);
+        if (z == 1.0f || z == 1.5f) continue;
+        ++mixed;
+        EXPECT_TRUE(z > 1.0f && z < 1.5f) << z;
+        const bool beside = u >= kLeft - 1 && u <= kRight && v >= kTop - 1 && v <= kBottom;
+        const bool inner = u >= kLeft + 1 && u < kRight - 1 && v >= kTop + 1 && v < kBottom - 1;
+        away += !beside || inner;
+      }
+    EXPECT_EQ(away, 0);
+    if (p == 0) EXPECT_EQ(mixed, 0);
+    else EXPECT_GT(mixed, 2 * (kRight - kLeft + kBottom - kTop));  // both sides of the whole outline, about
+  }
+}
+
+TEST(KinectNoise, LateralNoiseMakesEdgesJaggedAndLeavesFlatPartsAlone) {
+  const PinholeCamera cam;
+  NoiseOptions n = KinectOff();
+  n.lateral_a_px = 0.8;
+  const RenderOutput clean = StepEdge(1.0, 1.5);
+  RenderOutput out = clean;
+  ASSERT_TRUE(ApplyDepthNoise(out, cam, n, 9).ok());
+  int changed = 0, far_from_edge = 0;
+  for (int v = 0; v < cam.height_px; ++v)
+    for (int u = 0; u < cam.width_px; ++u) {
+      if (out.depth.at(u, v) == clean.depth.at(u, v)) continue;
+      ++changed;
+      // The label moves with the depth it was read from.
+      EXPECT_EQ(out.labels.at(u, v), out.depth.at(u, v) == 1.0f ? 2 : 1);
+      const int du = std::min(std::abs(u - kLeft), std::abs(u - kRight));
+      const int dv = std::min(std::abs(v - kTop), std::abs(v - kBottom));
+      far_from_edge += std::min(du, dv) > 6;  // 7.5 σ
+    }
+  EXPECT_GT(changed, 100);
+  EXPECT_EQ(far_from_edge, 0);
+  // Same seed, same image.
+  RenderOutput again = clean;
+  ASSERT_TRUE(ApplyDepthNoise(again, cam, n, 9).ok());
+  EXPECT_EQ(again.depth.depth_m, out.depth.depth_m);
+}
+
 TEST(NoiseOptions, RejectsBadValues) {
   const PinholeCamera cam;
   RenderOutput out = RenderPlane(1.0);
@@ -147,6 +282,14 @@ TEST(NoiseOptions, RejectsBadValues) {
   EXPECT_EQ(ApplyDepthNoise(out, cam, n, 1).code(), StatusCode::kInvalidArgument);
   EXPECT_FALSE(ParseNoiseKind("pink").ok());
   EXPECT_EQ(*ParseNoiseKind("gaussian"), NoiseKind::kGaussianRay);
+  EXPECT_EQ(*ParseNoiseKind("kinect"), NoiseKind::kKinect);
+  EXPECT_STREQ(NoiseKindName(NoiseKind::kKinect), "kinect");
+  NoiseOptions k = NoiseOptions::Kinect();
+  k.projector_side = 2;
+  EXPECT_EQ(ApplyDepthNoise(out, cam, k, 1).code(), StatusCode::kInvalidArgument);
+  k = NoiseOptions::Kinect();
+  k.mixed_pixel_probability = 1.5;
+  EXPECT_EQ(ApplyDepthNoise(out, cam, k, 1).code(), StatusCode::kInvalidArgument);
 }
 
 }  // namespace
