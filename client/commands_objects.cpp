@@ -1,10 +1,11 @@
-// vantage objects list | export
+// vantage objects list | symmetry | export
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 
 #include "client/commands.h"
 #include "core/mesh/mesh_io.h"
+#include "core/recognition/symmetry.h"
 #include "core/render/image_io.h"
 #include "core/render/renderer.h"
 
@@ -35,6 +36,26 @@ void AddObjectsCommands(CLI::App& app) {
                   m.mesh.triangles.size(), m.description.c_str());
     }
     std::printf("%d models\n", db.size());
+  });
+
+  auto sym_args = std::make_shared<ListArgs>();
+  auto sym_tol = std::make_shared<double>(SymmetryOptions{}.tolerance_fraction);
+  auto* sym = objects->add_subcommand("symmetry", "Find each model's rotational symmetries from its mesh (as training does)");
+  sym->add_option("--models", sym_args->models_dir, "Directory of mesh files (default: the built-in database)");
+  sym->add_option("--scale", sym_args->scale, "Scale of the mesh files (0.001 for millimetres)");
+  sym->add_option("--tolerance", *sym_tol, "Mean surface distance after a symmetry motion, share of the diameter")
+      ->capture_default_str();
+  sym->callback([sym_args, sym_tol] {
+    ObjectDatabase storage;
+    const ObjectDatabase& db = SelectDatabase(sym_args->models_dir, sym_args->scale, storage);
+    SymmetryOptions o;
+    o.tolerance_fraction = *sym_tol;
+    std::printf("%-26s %s (tolerance %.1f %% of the diameter)\n", "name", "symmetry", 100 * o.tolerance_fraction);
+    for (const auto& m : db.models()) {
+      const ModelSymmetry found = FindSymmetry(m.mesh, o);
+      std::printf("%-26s %s\n", m.name.c_str(), found.Describe().c_str());
+      std::fflush(stdout);
+    }
   });
 
   struct ExportArgs {

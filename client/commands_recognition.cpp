@@ -357,6 +357,8 @@ void AddRecognitionCommands(CLI::App& app) {
       std::printf("%-14s %.3f x %.3f x %.3f m  %6.3f kg  %6u triangles%s  %s\n", i.name().c_str(), i.size_m().x(),
                   i.size_m().y(), i.size_m().z(), i.mass_kg(), i.triangle_count(),
                   i.symmetric_about_z() ? "  symmetric" : "", i.description().c_str());
+      if (i.symmetry().description() != "none" && !i.symmetry().description().empty())
+        std::printf("%-14s symmetry: %s\n", "", i.symmetry().description().c_str());
       const auto& t = i.x_mo().translation_m();
       if (t.x() != 0 || t.y() != 0 || t.z() != 0)
         std::printf("%-14s object frame at (%+.4f, %+.4f, %+.4f) m in the file's frame\n", "", t.x(), t.y(), t.z());

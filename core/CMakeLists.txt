@@ -25,7 +25,7 @@ target_link_libraries(vantage_sim PUBLIC vantage_render PRIVATE ${BULLET_LIBRARI
 add_library(vantage_recognition recognition/features.cpp recognition/segmentation.cpp recognition/grouping.cpp
             recognition/point_index.cpp recognition/radius_grid.cpp recognition/range_denoise.cpp recognition/icp.cpp recognition/vp_tree.cpp recognition/templates.cpp
             recognition/recognition_database.cpp recognition/verification.cpp recognition/pose_alternatives.cpp
-            recognition/recognizer.cpp)
+            recognition/recognizer.cpp recognition/symmetry.cpp)
 target_include_directories(vantage_recognition SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(vantage_recognition PRIVATE ${PCL_DEFINITIONS})
 target_link_libraries(vantage_recognition PUBLIC vantage_render PRIVATE ${PCL_LIBRARIES})

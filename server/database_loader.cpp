@@ -31,6 +31,7 @@ std::vector<ModelSummary> Summaries(const RecognitionDatabase& db, const ObjectD
     s.size_m = m.size_m;
     s.symmetric_about_z = m.symmetric_about_z;
     s.X_MO = m.X_MO;
+    s.symmetry = m.symmetry;
     if (const ObjectModel* o = objects.Find(m.name)) {
       s.description = o->description;
       s.mass_kg = o->mass_kg;

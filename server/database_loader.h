@@ -33,6 +33,7 @@ struct ModelSummary {
   double mass_kg = 0;
   bool symmetric_about_z = false;
   Pose3 X_MO = Pose3::Identity();  // object frame in the model (file) frame
+  ModelSymmetry symmetry;
   int triangle_count = 0;
 };
 

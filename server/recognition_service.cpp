@@ -302,6 +302,17 @@ grpc::Status RecognitionServiceImpl::ListModels(grpc::ServerContext*, const v1::
     out->set_symmetric_about_z(m.symmetric_about_z);
     out->set_triangle_count(static_cast<std::uint32_t>(m.triangle_count));
     SetPose(m.X_MO, "model/" + m.name, "object/" + m.name, out->mutable_x_mo());
+    v1::Symmetry* sym = out->mutable_symmetry();
+    sym->set_description(m.symmetry.Describe());
+    SetVector(m.symmetry.centre_O, sym->mutable_centre_m());
+    sym->set_continuous(m.symmetry.continuous);
+    SetVector(m.symmetry.axis_O, sym->mutable_axis());
+    sym->set_spherical(m.symmetry.spherical);
+    for (const Mat3& R : m.symmetry.rotations) {
+      const Quat q(R);
+      v1::Quaternion* qo = sym->add_rotations();
+      qo->set_w(q.w()), qo->set_x(q.x()), qo->set_y(q.y()), qo->set_z(q.z());
+    }
   }
   const auto& o = db->database->options();
   response->set_database_id(db->id);

@@ -16,6 +16,8 @@
 //                      against the VP-Tree on the first --baseline-scenes N
 //                      (10) scenes; not part of "all" (seconds per cluster).
 //   --part all         everything else (default).
+// Scenes of other models: --models DIR (mesh files in their own frames; only
+// --part scenes), --objects MIN MAX, --distance MIN MAX, --noise kinect.
 // Options: --json FILE, --db-cache DIR (trained databases are cached there),
 //          --smoothing M (surface smoothing radius of the features, metres),
 //          --scenes N (default 50; 10 with --quick), --quick (fewer queries
@@ -36,7 +38,9 @@
 #include "bench_util.h"
 #include "core/common/parallel.h"
 #include "core/common/random.h"
+#include "core/mesh/mesh_io.h"
 #include "core/recognition/recognizer.h"
+#include "core/recognition/symmetry.h"
 #include "core/render/noise.h"
 #include "core/sim/scene_generator.h"
 #include "core/sim/scene_renderer.h"
@@ -56,6 +60,10 @@ int g_scene_offset = 0;
 // with its verification numbers, how it was counted, and its errors against
 // the nearest visible object of its model (for studying false positives).
 std::string g_detections_csv;
+// --bop-csv: the whole pipeline's detections in the BOP challenge's result
+// format (scene_id = scene number, im_id 0, obj_id = 1 + model index; the
+// pose of the model's file frame, R row-major, t in mm; time in seconds).
+std::string g_bop_csv;
 
 std::shared_ptr<const RecognitionDatabase> LoadOrBuild(const ObjectDatabase& objects, const std::string& cache_dir) {
   return bench::LoadOrBuildRecognitionDatabase(objects, g_db_options, cache_dir);
@@ -149,10 +157,50 @@ struct StageConfig {
   bool vp_tree = true;  // false: PCL's classic pipeline (brute-force matching against every template)
 };
 
+// How --part scenes makes its scenes (flags --models, --noise, --objects,
+// --distance). The defaults are the built-in protocol of the earlier runs.
+struct SceneProtocol {
+  int min_objects = 5, max_objects = 10;
+  double min_distance_m = 1.0, max_distance_m = 1.3;  // camera from the look-at point above the table centre
+  NoiseKind noise = NoiseKind::kStructuredLight;
+  std::string models = "21 built-in classes";
+};
+SceneProtocol g_protocol;
+
+// Per model, of the full pipeline.
+struct ModelStats {
+  int visible = 0, true_positives = 0, detections = 0, add_ok = 0, mssd_ok = 0;
+};
+// --no-symmetric-matching: match detections to objects by their origins
+// alone, as the runs before the symmetry finder did.
+bool g_symmetric_matching = true;
+
+// ADD-S with the nearest moved sample, for any model with a symmetry.
+double AddSError(const ModelRecord& m, const Pose3& X_est, const Pose3& X_true) {
+  const auto& pts = m.samples_O.points_m;
+  const size_t step = std::max<size_t>(1, pts.size() / 500);
+  std::vector<Eigen::Vector3f> truth;
+  for (size_t i = 0; i < pts.size(); i += step) truth.push_back((X_true.cast<float>() * pts[i]));
+  if (m.symmetry.none() && !m.symmetric_about_z) {
+    double sum = 0;
+    int n = 0;
+    for (size_t i = 0, k = 0; i < pts.size(); i += step, ++k, ++n) sum += ((X_est.cast<float>() * pts[i]) - truth[k]).norm();
+    return n ? sum / n : 0;
+  }
+  PointIndex index(truth);
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < pts.size(); i += step, ++n) sum += std::sqrt(index.Nearest(X_est.cast<float>() * pts[i]).second);
+  return n ? sum / n : 0;
+}
+
 struct SceneStats {
+  std::vector<ModelStats> per_model;
   int gt_visible = 0, detections = 0, true_positives = 0;
   std::vector<double> rot_err_deg, trans_err_cm;
   int add_ok = 0;  // true positives with ADD(-S) < 10% of the diameter
+  int adds_ok = 0;  // ADD-S (for every model with a symmetry found) < 10% of the diameter
+  std::vector<double> mssd_over_diameter;  // per true positive, MSSD / diameter (BOP)
   // Why the false positives are false: the right model at an object with
   // fewer than 1,000 visible pixels (not counted as visible), a second
   // detection of an object already found, the wrong model at an object, or
@@ -218,23 +266,46 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
     for (const auto& p : m.samples_O.points_m) c += p;
     centroids_O.push_back(c / static_cast<float>(std::max<size_t>(1, m.samples_O.points_m.size())));
   }
+  std::ofstream bop;
+  if (!g_bop_csv.empty()) {
+    bop.open(g_bop_csv);
+    bop << "scene_id,im_id,obj_id,score,R,t,time\n";
+  }
   if (!g_detections_csv.empty()) {
     csv.open(g_detections_csv);
     csv << "config,scene,model,outcome,score,support_fraction,continuation,vp_tree_score,icp_rmse_m,centroid_dist_m,origin_dist_m,rot_deg,penetration_m,axis_x,axis_y,axis_z\n";
   }
   const PinholeCamera cam;
-  NoiseOptions noise;
-  noise.kind = NoiseKind::kStructuredLight;
+  const SceneProtocol& pr = g_protocol;
+  NoiseOptions noise = pr.noise == NoiseKind::kKinect ? NoiseOptions::Kinect() : NoiseOptions{};
+  noise.kind = pr.noise;
+  for (auto& st : stats) st.per_model.assign(db->models().size(), {});
+  std::vector<std::vector<Pose3>> motions;        // per model: its symmetry motions
+  std::vector<std::vector<Eigen::Vector3f>> mssd_points;  // per model: 300 surface samples for MSSD
+  for (const ModelRecord& m : db->models()) {
+    motions.push_back(m.symmetry.Motions(36));
+    std::vector<Eigen::Vector3f> pts;
+    const size_t step = std::max<size_t>(1, m.samples_O.points_m.size() / 300);
+    for (size_t i = 0; i < m.samples_O.points_m.size(); i += step) pts.push_back(m.samples_O.points_m[i]);
+    mssd_points.push_back(std::move(pts));
+  }
+  const std::vector<Pose3> no_motion{Pose3::Identity()};
+  const auto match_distance = [&](int model, const Pose3& X_est, const Pose3& X_true) {
+    return SymmetricOriginDistance(g_symmetric_matching ? motions[model] : no_motion, X_est, X_true);
+  };
   for (int s = g_scene_offset; s < g_scene_offset + num_scenes; ++s) {
     RandomEngine rng = MakeEngine(2024, s);
     std::uniform_real_distribution<double> u(0, 1);
     SceneGeneratorOptions so;
     so.seed = 5000 + s;
-    so.num_objects = 5 + static_cast<int>(rng() % 6);  // 5..10
+    so.num_objects = pr.min_objects + static_cast<int>(rng() % (pr.max_objects - pr.min_objects + 1));
     auto scene = GenerateScene(objects, so);
     if (!scene.ok()) continue;
     auto sr = SceneRenderer::Create(*scene, objects).value();
-    const Pose3 X_WC = CameraLookingAt(Vec3(0, 0, 0.05), 1.0 + 0.3 * u(rng), 2 * M_PI * u(rng), (35 + 20 * u(rng)) * M_PI / 180);
+    // The three draws stay in one call, as in the runs recorded before the
+    // protocol flags: the order they are evaluated in decides the scenes.
+    const Pose3 X_WC = CameraLookingAt(Vec3(0, 0, 0.05), pr.min_distance_m + (pr.max_distance_m - pr.min_distance_m) * u(rng),
+                                       2 * M_PI * u(rng), (35 + 20 * u(rng)) * M_PI / 180);
     auto out = sr->Render(cam, X_WC, RenderOptions{2, true, true}, noise, DeriveSeed(7, s)).value();
     // Ground truth: objects with at least 1000 visible pixels.
     std::map<int, int> pixels;
@@ -256,6 +327,16 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
       auto result = recognizers[c]->Recognize(out.depth, cam);
       if (!result.ok()) continue;
       SceneStats& st = stats[c];
+      if (bop.is_open() && c + 1 == configs.size())
+        for (const Detection& d : result->detections) {
+          const Mat3 R = d.X_CM.linear();
+          const Vec3 t = 1000.0 * d.X_CM.translation();
+          char row[512];
+          std::snprintf(row, sizeof row, "%d,0,%d,%.6f,%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f,%.4f %.4f %.4f,%.4f\n",
+                        s, d.model_index + 1, d.score, R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0),
+                        R(2, 1), R(2, 2), t.x(), t.y(), t.z(), result->times.total_ms / 1000);
+          bop << row;
+        }
       st.gt_visible += static_cast<int>(gt.size());
       st.detections += static_cast<int>(result->detections.size());
       st.scene_ms.push_back(result->times.total_ms);
@@ -288,6 +369,8 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
             << best_c << ',' << best_o << ',' << best_rot << ',' << d.table_penetration_m << ',' << axis_O.x() << ',' << axis_O.y() << ','
             << axis_O.z() << '\n';
       };
+      for (const Gt& g : gt) ++st.per_model[g.model].visible;
+      for (const Detection& d : result->detections) ++st.per_model[d.model_index].detections;
       for (const Detection& d : result->detections) {  // best score first
         const ModelRecord& m = db->models()[d.model_index];
         const double gate = std::max(0.05, 0.25 * m.diameter_m);
@@ -295,14 +378,14 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
         double best_dist = gate;
         for (size_t g = 0; g < gt.size(); ++g) {
           if (used[g] || gt[g].model != d.model_index) continue;
-          const double dist = (gt[g].X_CO.translation() - d.X_CO.translation()).norm();
+          const double dist = match_distance(d.model_index, d.X_CO, gt[g].X_CO);
           if (dist < best_dist) best_dist = dist, best = static_cast<int>(g);
         }
         if (best < 0) {
           const auto near = [&](const std::vector<Gt>& objs, bool same_model) {
             for (const Gt& g : objs) {
               if (same_model && g.model != d.model_index) continue;
-              if ((g.X_CO.translation() - d.X_CO.translation()).norm() < gate) return true;
+              if (match_distance(same_model ? d.model_index : g.model, d.X_CO, g.X_CO) < gate) return true;
             }
             return false;
           };
@@ -318,8 +401,14 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
         used[best] = 1;
         ++st.true_positives;
         st.trans_err_cm.push_back(100 * best_dist);
-        st.rot_err_deg.push_back(RotationErrorDeg(m, d.X_CO, gt[best].X_CO));
-        if (AddError(m, d.X_CO, gt[best].X_CO) < 0.1 * m.diameter_m) ++st.add_ok;
+        st.rot_err_deg.push_back(std::min(RotationErrorDeg(m, d.X_CO, gt[best].X_CO),
+                                          SymmetricRotationError(motions[d.model_index], d.X_CO, gt[best].X_CO) * 180 / M_PI));
+        ++st.per_model[d.model_index].true_positives;
+        if (AddError(m, d.X_CO, gt[best].X_CO) < 0.1 * m.diameter_m) ++st.add_ok, ++st.per_model[d.model_index].add_ok;
+        if (AddSError(m, d.X_CO, gt[best].X_CO) < 0.1 * m.diameter_m) ++st.adds_ok;
+        const double mssd = MssdError(mssd_points[d.model_index], motions[d.model_index], d.X_CO, gt[best].X_CO);
+        st.mssd_over_diameter.push_back(mssd / m.diameter_m);
+        if (mssd < 0.1 * m.diameter_m) ++st.per_model[d.model_index].mssd_ok;
       }
     }
     std::printf("  scene %2d: %zu objects, %zu visible\n", s, scene->objects.size(), gt.size());
@@ -334,12 +423,28 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
     const double recall = st.gt_visible ? static_cast<double>(st.true_positives) / st.gt_visible : 0;
     const double add = st.true_positives ? static_cast<double>(st.add_ok) / st.true_positives : 0;
     const double med_r = bench::Median(st.rot_err_deg), med_t = bench::Median(st.trans_err_cm);
+    // BOP: MSSD recall, the share of visible objects found with MSSD below
+    // a threshold, averaged over thresholds of 5 ... 50 % of the diameter.
+    double ar_mssd = 0, mssd10 = 0;
+    for (int k = 1; k <= 10; ++k) {
+      int below = 0;
+      for (double e : st.mssd_over_diameter) below += e < 0.05 * k;
+      ar_mssd += st.gt_visible ? static_cast<double>(below) / st.gt_visible / 10 : 0;
+      if (k == 2) mssd10 = st.true_positives ? static_cast<double>(below) / st.true_positives : 0;
+    }
+    const double adds = st.true_positives ? static_cast<double>(st.adds_ok) / st.true_positives : 0;
+    // Objects with 1-999 visible pixels as "don't care": a detection of one
+    // counts neither way.
+    const int counted = st.detections - st.fp_barely_visible;
+    const double precision_dont_care = counted ? static_cast<double>(st.true_positives) / counted : 0;
     std::printf("%-15s %9.3f %9.3f %10.1f° %10.2fcm %10.3f %10.0f   false positives: %d barely visible, %d duplicate, "
                 "%d wrong model, %d no object\n",
                 configs[c].name, precision, recall, med_r, med_t, add, bench::Median(st.scene_ms), st.fp_barely_visible,
                 st.fp_duplicate, st.fp_wrong_model, st.fp_no_object);
     const double noise_mm = bench::Median(st.cluster_noise_mm);
-    std::printf("%-15s median estimated range noise of the clusters: %.2f mm\n", "", noise_mm);
+    std::printf("%-15s median estimated range noise of the clusters: %.2f mm; ADD-S<10%% %.3f, MSSD<10%% %.3f "
+                "(of true positives), BOP AR_MSSD %.3f; precision with barely visible objects as don't-care %.3f\n",
+                "", noise_mm, adds, mssd10, ar_mssd, precision_dont_care);
     const double n = std::max<size_t>(1, st.scene_ms.size());
     out[configs[c].name] = {{"precision", precision},
                             {"recall", recall},
@@ -354,6 +459,10 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
                             {"median_rotation_error_deg", med_r},
                             {"median_translation_error_cm", med_t},
                             {"add_under_10pct_of_diameter", add},
+                            {"adds_under_10pct_of_diameter", adds},
+                            {"mssd_under_10pct_of_diameter", mssd10},
+                            {"bop_ar_mssd", ar_mssd},
+                            {"precision_barely_visible_dont_care", precision_dont_care},
                             {"median_scene_ms", bench::Median(st.scene_ms)},
                             {"median_cluster_range_noise_mm", noise_mm},
                             {"mean_stage_ms",
@@ -364,12 +473,36 @@ json RunScenes(const std::shared_ptr<const RecognitionDatabase>& db, const Objec
                               {"icp", st.stage_sum.icp_ms / n},
                               {"verification", st.stage_sum.verification_ms / n}}}};
   }
+  // Per model, the whole pipeline (the last configuration).
+  const SceneStats& full = stats.back();
+  std::printf("\n%s per model:\n  %-24s %8s %6s %10s %10s %8s %9s  %s\n", configs.back().name, "model", "visible",
+              "found", "detections", "precision", "ADD<10%", "MSSD<10%", "symmetry");
+  json per_model = json::object();
+  for (size_t m = 0; m < db->models().size(); ++m) {
+    const ModelStats& ms = full.per_model[m];
+    const double precision = ms.detections ? static_cast<double>(ms.true_positives) / ms.detections : 0;
+    std::printf("  %-24s %8d %6d %10d %10.3f %8d %9d  %s\n", db->models()[m].name.c_str(), ms.visible,
+                ms.true_positives, ms.detections, precision, ms.add_ok, ms.mssd_ok,
+                db->models()[m].symmetry.Describe().c_str());
+    per_model[db->models()[m].name] = {{"visible", ms.visible},
+                                       {"true_positives", ms.true_positives},
+                                       {"detections", ms.detections},
+                                       {"add_under_10pct_of_diameter", ms.add_ok},
+                                       {"mssd_under_10pct_of_diameter", ms.mssd_ok},
+                                       {"symmetry", db->models()[m].symmetry.Describe()}};
+  }
+  out["per_model"] = per_model;
   out["scenes"] = num_scenes;
-  out["protocol"] =
-      "5-10 random built-in objects (21 classes) settled on a 1.6 x 1.0 m table, camera 1.0-1.3 m from the table centre "
-      "at 35-55 deg elevation and a random azimuth, structured-light noise; an object counts as visible with >= 1000 "
-      "pixels; a detection is a true positive when its model matches a visible object whose origin lies within "
-      "max(5 cm, diameter/4) of the detected one";
+  char protocol[768];
+  std::snprintf(protocol, sizeof protocol,
+                "%d-%d random objects (%s) settled on a 1.6 x 1.0 m table, camera %.2f-%.2f m from the table centre "
+                "at 35-55 deg elevation and a random azimuth, %s noise; an object counts as visible with >= 1000 "
+                "pixels; a detection is a true positive when its model matches a visible object whose origin lies "
+                "within max(5 cm, diameter/4) of the detected one%s",
+                pr.min_objects, pr.max_objects, pr.models.c_str(), pr.min_distance_m, pr.max_distance_m,
+                NoiseKindName(pr.noise),
+                g_symmetric_matching ? " or of one of its symmetric twins (symmetries found from the mesh)" : "");
+  out["protocol"] = protocol;
   return out;
 }
 
@@ -446,6 +579,23 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--full-only", full_only, "--part scenes: only the whole pipeline (for timing experiments)");
   app.add_option("--baseline-scenes", baseline_scenes, "Scenes of --part baseline")->capture_default_str();
+  std::string models_dir, noise_name = "structured-light";
+  double models_scale = 1.0;
+  std::vector<int> objects_range;
+  std::vector<double> distance_range;
+  app.add_option("--models", models_dir, "Mesh directory to benchmark instead of the built-in classes (their own frames)");
+  app.add_option("--scale", models_scale, "Scale of the --models mesh files (0.001 for millimetres)")->capture_default_str();
+  app.add_option("--noise", noise_name, "--part scenes: sensor noise (structured-light or kinect)")->capture_default_str();
+  app.add_option("--objects", objects_range, "--part scenes: objects per scene, MIN MAX (default 5 10)")->expected(2);
+  app.add_option("--distance", distance_range, "--part scenes: camera distance, MIN MAX metres (default 1.0 1.3)")
+      ->expected(2);
+  bool no_symmetry = false;
+  app.add_flag("--no-symmetry", no_symmetry, "Train without looking for symmetries (an ablation; its own cached database)");
+  bool no_symmetric_matching = false;
+  app.add_flag("--no-symmetric-matching", no_symmetric_matching,
+               "--part scenes: match detections by the object's origin alone, not up to its symmetries");
+  app.add_option("--bop-csv", g_bop_csv,
+                 "--part scenes: write the whole pipeline's detections in the BOP challenge's result CSV format");
   app.add_option("--detections-csv", g_detections_csv,
                  "Write every detection of every pipeline configuration, how it was counted and its errors, to FILE");
   const char* db_group = "Database (trained once, then loaded from --db-cache)";
@@ -534,7 +684,21 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   const int num_scenes = scenes_flag.value_or(quick ? 10 : 50);
-  const bool all = part == "all";
+  g_symmetric_matching = !no_symmetric_matching;
+  if (no_symmetry) g_db_options.symmetry.tolerance_fraction = g_db_options.symmetry.min_tolerance_m = 0;
+  if (auto k = ParseNoiseKind(noise_name); k.ok()) g_protocol.noise = *k;
+  else return std::fprintf(stderr, "--noise: %s\n", k.status().message().c_str()), 2;
+  if (!objects_range.empty()) {
+    g_protocol.min_objects = objects_range[0], g_protocol.max_objects = objects_range[1];
+    if (g_protocol.min_objects < 1 || g_protocol.max_objects < g_protocol.min_objects)
+      return std::fprintf(stderr, "--objects: need 1 <= MIN <= MAX\n"), 2;
+  }
+  if (!distance_range.empty()) {
+    g_protocol.min_distance_m = distance_range[0], g_protocol.max_distance_m = distance_range[1];
+    if (!(g_protocol.min_distance_m > 0.2 && g_protocol.max_distance_m >= g_protocol.min_distance_m))
+      return std::fprintf(stderr, "--distance: need 0.2 < MIN <= MAX\n"), 2;
+  }
+  bool all = part == "all";
   alt.flips = !no_alternative_flips;
   den.enabled = !no_denoise;
   den.quadratic_fit = !denoise_planar;
@@ -566,7 +730,19 @@ int main(int argc, char** argv) {
   out["scene_offset"] = g_scene_offset;
   out["machine"] = bench::Machine();
   out["feature_smoothing_radius_m"] = g_db_options.features.smoothing_radius_m;
-  const ObjectDatabase objects = bench::DissertationClasses();
+  ObjectDatabase objects;
+  if (models_dir.empty()) {
+    objects = bench::DissertationClasses();
+  } else {
+    MeshImportOptions mo;
+    mo.scale = models_scale;
+    auto loaded = LoadObjectDirectory(models_dir, mo);
+    if (!loaded.ok()) return std::fprintf(stderr, "--models: %s\n", loaded.status().ToString().c_str()), 2;
+    objects = std::move(loaded).value();
+    g_protocol.models = std::to_string(objects.size()) + " models of " + models_dir;
+    if (all) part = "scenes", all = false;  // the classification parts are the built-in database's
+  }
+  out["models"] = g_protocol.models;
   auto db = LoadOrBuild(objects, cache);
   auto rec = Recognizer::Create(db, objects, g_recognizer_options).value();
   const int stride = quick ? 4 : 1;

@@ -36,7 +36,8 @@ int CountInliers(const std::vector<Eigen::Vector3f>& points_C, const PointIndex&
 Result<std::vector<PoseAlternative>> BetterPoseAlternatives(const std::vector<Eigen::Vector3f>& points_C,
                                                             const PointIndex& model_O, const Pose3& X_CO,
                                                             const PoseAlternativesOptions& opt,
-                                                            const std::vector<Eigen::Vector3f>* normals_O) {
+                                                            const std::vector<Eigen::Vector3f>* normals_O,
+                                                            const std::vector<Pose3>* symmetry_motions_O) {
   VANTAGE_RETURN_IF_ERROR(opt.Validate());
   // The points the pose explains, and their centre: the pivot.
   Eigen::Vector3d pivot_C = Eigen::Vector3d::Zero();
@@ -62,7 +63,17 @@ Result<std::vector<PoseAlternative>> BetterPoseAlternatives(const std::vector<Ei
     candidates.push_back(turned(X_CO.linear().col(0), M_PI));
     candidates.push_back(turned(X_CO.linear().col(1), M_PI));
   }
+  const auto is_twin = [&](const Pose3& X) {
+    if (!symmetry_motions_O) return false;
+    for (const Pose3& S : *symmetry_motions_O) {
+      const Pose3 twin = X_CO * S;
+      if (RotationAngle(twin.linear(), X.linear()) < 5 * M_PI / 180 && (twin.translation() - X.translation()).norm() < 0.01)
+        return true;
+    }
+    return false;
+  };
   for (Pose3 X : candidates) {
+    if (is_twin(X)) continue;
     if (opt.screen_icp_iterations > 0) {
       auto icp = AlignIcp(subset, model_O, X.inverse(), short_icp, normals_O);
       if (icp.ok()) X = icp->X_TS.inverse();

@@ -49,10 +49,13 @@ int CountInliers(const std::vector<Eigen::Vector3f>& points_C, const PointIndex&
 // The alternatives of X_CO that explain more of `points_C`, best first.
 // Empty when the pose explains none of the points, or so many that no turn
 // could gain enough. `normals_O` (optional, one per model sample) makes the
-// short ICP point-to-plane.
+// short ICP point-to-plane. Turns that are symmetric twins of X_CO (X_CO · S
+// for one of `symmetry_motions_O`, within 5° and 1 cm) are not tried: they
+// explain the same points.
 Result<std::vector<PoseAlternative>> BetterPoseAlternatives(const std::vector<Eigen::Vector3f>& points_C,
                                                             const PointIndex& model_O, const Pose3& X_CO,
                                                             const PoseAlternativesOptions& options = {},
-                                                            const std::vector<Eigen::Vector3f>* normals_O = nullptr);
+                                                            const std::vector<Eigen::Vector3f>* normals_O = nullptr,
+                                                            const std::vector<Pose3>* symmetry_motions_O = nullptr);
 
 }  // namespace vantage

@@ -51,6 +51,13 @@ Result<RecognitionDatabase> RecognitionDatabase::Build(const ObjectDatabase& obj
     db.models_.push_back(std::move(r));
   }
 
+  // Symmetries, one model per thread.
+  ParallelFor(objects.size(), options.num_threads, [&](int i) {
+    SymmetryOptions so = options.symmetry;
+    so.seed = DeriveSeed(options.symmetry.seed, i);
+    db.models_[i].symmetry = FindSymmetry(objects.models()[i].mesh, so);
+  });
+
   // Progress: rendering is the first third, features the rest.
   const int n_views = objects.size() * options.templates.num_viewpoints;
   auto report = [&](int done) {
@@ -114,6 +121,11 @@ Status RecognitionDatabase::Save(const std::string& path) const {
     w.Pod(m.diameter_m);
     w.Pod<std::uint8_t>(m.symmetric_about_z);
     w.Pod(m.X_MO.matrix());
+    w.Pod(m.symmetry.centre_O);
+    w.Pod<std::uint8_t>(m.symmetry.continuous);
+    w.Pod<std::uint8_t>(m.symmetry.spherical);
+    w.Pod(m.symmetry.axis_O);
+    w.Vector(m.symmetry.rotations);
     w.Vector(m.samples_O.points_m);
     w.Vector(m.samples_O.normals);
   }
@@ -152,6 +164,12 @@ Result<RecognitionDatabase> RecognitionDatabase::Load(const std::string& path) {
     m.diameter_m = r.Pod<double>();
     m.symmetric_about_z = r.Pod<std::uint8_t>() != 0;
     m.X_MO.matrix() = r.Pod<Eigen::Matrix4d>();
+    m.symmetry.centre_O = r.Pod<Vec3>();
+    m.symmetry.continuous = r.Pod<std::uint8_t>() != 0;
+    m.symmetry.spherical = r.Pod<std::uint8_t>() != 0;
+    m.symmetry.axis_O = r.Pod<Vec3>();
+    m.symmetry.rotations = r.Vector<Mat3>();
+    if (m.symmetry.rotations.empty() || m.symmetry.rotations.size() > 1000) r.Fail();
     m.samples_O.points_m = r.Vector<Eigen::Vector3f>();
     m.samples_O.normals = r.Vector<Eigen::Vector3f>();
     db.models_.push_back(std::move(m));

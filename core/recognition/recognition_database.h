@@ -10,6 +10,7 @@
 #include "core/common/status.h"
 #include "core/mesh/object_database.h"
 #include "core/recognition/features.h"
+#include "core/recognition/symmetry.h"
 #include "core/recognition/templates.h"
 #include "core/recognition/vp_tree.h"
 #include "core/common/fields.h"
@@ -24,6 +25,7 @@ struct RecognitionDatabaseOptions {
                                  // so that point density does not depend on distance
   int model_samples = 12000;  // surface points per model (ICP)
   int num_threads = 2;       // feature extraction workers
+  SymmetryOptions symmetry;   // each model's symmetries, found at training time
   Status Validate() const;
 };
 
@@ -37,8 +39,9 @@ void VisitFields(Io& io, S& o) {
   io(o.tree);
   io(o.cloud_voxel_m);
   io(o.model_samples);
+  io(o.symmetry);
 }
-VANTAGE_FIELDS_COUNTED(RecognitionDatabaseOptions, 184);
+VANTAGE_FIELDS_COUNTED(RecognitionDatabaseOptions, 240);
 
 struct TemplateRecord {
   int model_index = 0;
@@ -54,12 +57,13 @@ struct ModelRecord {
   double diameter_m = 0;          // largest extent, for ADD thresholds
   bool symmetric_about_z = false;
   Pose3 X_MO = Pose3::Identity(); // object frame in the model's file frame (ObjectModel::X_MO)
+  ModelSymmetry symmetry;         // found from the mesh (symmetry.h)
   SurfaceSamples samples_O;       // surface points and normals in O
 };
 
 class RecognitionDatabase {
  public:
-  static constexpr int kFormatVersion = 4;  // 3: options written field by field; 4: X_MO
+  static constexpr int kFormatVersion = 5;  // 3: options written field by field; 4: X_MO; 5: symmetries
 
   // Renders the templates, computes their features and trains the VP-Tree.
   static Result<RecognitionDatabase> Build(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options,

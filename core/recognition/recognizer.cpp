@@ -56,6 +56,7 @@ Result<std::unique_ptr<Recognizer>> Recognizer::Create(std::shared_ptr<const Rec
     const auto box = model->mesh.Bounds();
     r->bounds_.push_back({box.center_m(), 0.5 * box.size_m().norm()});
     r->model_indices_.emplace_back(m.samples_O.points_m);
+    r->symmetry_motions_.push_back(m.symmetry.Motions());
     // An even subset of the samples is enough to find the lowest point within a few mm.
     const size_t stride = std::max<size_t>(1, m.samples_O.points_m.size() / 1000);
     auto& subset = r->penetration_samples_.emplace_back();
@@ -317,7 +318,7 @@ Result<RecognitionResult> Recognizer::Recognize(const DepthImage& depth, const P
         const int m = d.model_index;
         const auto& source = work[d.cluster].icp_source;
         auto alternatives = BetterPoseAlternatives(source, model_indices_[m], d.X_CO, options_.pose_alternatives,
-                                                   &db_->models()[m].samples_O.normals);
+                                                   &db_->models()[m].samples_O.normals, &symmetry_motions_[m]);
         if (!alternatives.ok()) return fail(alternatives.status());
         for (const PoseAlternative& a : *alternatives) {
           auto icp = RefinePose(source, m, a.X_CO);

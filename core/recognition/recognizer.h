@@ -151,6 +151,7 @@ class Recognizer {
   };
   std::vector<BoundingSphere> bounds_;     // per database model: contains its mesh
   std::vector<PointIndex> model_indices_;  // surface samples per model, for ICP
+  std::vector<std::vector<Pose3>> symmetry_motions_;  // per model (ModelSymmetry::Motions)
   std::vector<std::vector<Eigen::Vector3f>> penetration_samples_;  // per model: ~1000 samples, for verification
 };
 

@@ -61,6 +61,15 @@ TEST(RecognitionDatabase, SaveLoadGivesIdenticalRankings) {
   auto loaded = RecognitionDatabase::Load(path);
   ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
   ASSERT_EQ(loaded->templates().size(), db->templates().size());
+  ASSERT_EQ(loaded->models().size(), db->models().size());
+  for (size_t m = 0; m < db->models().size(); ++m) {
+    const ModelSymmetry &a = db->models()[m].symmetry, &b = loaded->models()[m].symmetry;
+    EXPECT_EQ(a.Describe(), b.Describe());
+    EXPECT_EQ(a.rotations.size(), b.rotations.size());
+    EXPECT_TRUE(a.centre_O.isApprox(b.centre_O));
+  }
+  // The gastank has its 180° flip, found from the mesh.
+  EXPECT_FALSE(db->models()[db->ModelIndex("gastank")].symmetry.none());
   for (int i : {0, 17, 40, 100}) {
     const auto& q = db->templates()[i].features.descriptors;
     auto a = db->tree().Query(q, 10);
