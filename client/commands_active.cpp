@@ -123,15 +123,7 @@ void RunActiveDemo(const ActiveDemoArgs& a) {
   const ObjectDatabase& objects = SelectDatabase(a.models_dir, a.scale, storage);
 
   // 1. Both servers, and the models they know.
-  auto recognition = client::RecognitionClient::Connect(a.recognition);
-  auto sessions = client::SessionClient::Connect(a.session);
-  if (a.wait_s > 0) {
-    std::printf("waiting up to %.0f s for %s and %s to report SERVING...\n", a.wait_s, a.recognition.c_str(),
-                a.session.c_str());
-    std::fflush(stdout);
-    if (auto st = recognition->WaitForServing(Ms(a.wait_s)); !st.ok()) FailGrpc(a.recognition, st);
-    if (auto st = sessions->WaitForServing(Ms(a.wait_s)); !st.ok()) FailGrpc(a.session, st);
-  }
+  auto [recognition, sessions] = ConnectServers(a.recognition, a.session, a.wait_s);
   v1::ListModelsResponse models;
   if (auto st = recognition->ListModels(&models, Ms(30)); !st.ok()) FailGrpc("ListModels on " + a.recognition, st);
   std::vector<std::string> clutter;

@@ -14,6 +14,7 @@
 // At the end DIR/pose_error.png plots the position and orientation error of
 // the belief's mean per push, and DIR/steps.json holds every number.
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -104,18 +105,13 @@ v1::SceneModel SceneModelOf(const Scene& scene, int target) {
   return m;
 }
 
+// "information-gain" -> PUSH_POLICY_INFORMATION_GAIN, by the enum's own names.
 std::optional<v1::PushPolicy> ParsePolicy(const std::string& name) {
-  const Result<PushPolicy> p = ParsePushPolicy(name);
-  if (!p.ok()) return std::nullopt;
-  switch (*p) {
-    case PushPolicy::kInformationGain:
-      return v1::PUSH_POLICY_INFORMATION_GAIN;
-    case PushPolicy::kHeuristic:
-      return v1::PUSH_POLICY_HEURISTIC;
-    case PushPolicy::kRandom:
-      return v1::PUSH_POLICY_RANDOM;
-  }
-  return std::nullopt;
+  std::string proto_name = "PUSH_POLICY_";
+  for (char c : name) proto_name += c == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  v1::PushPolicy p;
+  if (name.empty() || !v1::PushPolicy_Parse(proto_name, &p) || p == v1::PUSH_POLICY_UNSPECIFIED) return std::nullopt;
+  return p;
 }
 
 json JsonOf(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
@@ -593,15 +589,7 @@ void RunInteractiveDemo(const InteractiveDemoArgs& a) {
                   " to simulate (export it with `vantage objects export " + kTargetModel + "`)"));
 
   // 1. Both servers, and the models the world needs.
-  auto recognition = client::RecognitionClient::Connect(a.recognition);
-  auto sessions = client::SessionClient::Connect(a.session);
-  if (a.wait_s > 0) {
-    std::printf("waiting up to %.0f s for %s and %s to report SERVING...\n", a.wait_s, a.recognition.c_str(),
-                a.session.c_str());
-    std::fflush(stdout);
-    if (auto st = recognition->WaitForServing(Ms(a.wait_s)); !st.ok()) FailGrpc(a.recognition, st);
-    if (auto st = sessions->WaitForServing(Ms(a.wait_s)); !st.ok()) FailGrpc(a.session, st);
-  }
+  auto [recognition, sessions] = ConnectServers(a.recognition, a.session, a.wait_s);
   v1::ListModelsResponse models;
   if (auto st = recognition->ListModels(&models, Ms(kShortCallTimeoutS)); !st.ok())
     FailGrpc("ListModels on " + a.recognition, st);

@@ -17,6 +17,17 @@ client::Timeout Ms(double seconds) {
   return client::Timeout(static_cast<long>(std::max(0.0, seconds) * 1000.0));
 }
 
+ServerClients ConnectServers(const std::string& recognition, const std::string& session, double wait_s) {
+  ServerClients c{client::RecognitionClient::Connect(recognition), client::SessionClient::Connect(session)};
+  if (wait_s > 0) {
+    std::printf("waiting up to %.0f s for %s and %s to report SERVING...\n", wait_s, recognition.c_str(), session.c_str());
+    std::fflush(stdout);
+    if (auto st = c.recognition->WaitForServing(Ms(wait_s)); !st.ok()) FailGrpc(recognition, st);
+    if (auto st = c.sessions->WaitForServing(Ms(wait_s)); !st.ok()) FailGrpc(session, st);
+  }
+  return c;
+}
+
 Vec3 FromProto(const v1::Vector3& v) { return {v.x(), v.y(), v.z()}; }
 
 Pose3 FromProto(const v1::Pose& p) {

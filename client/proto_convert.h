@@ -1,6 +1,7 @@
 #pragma once
 // Small helpers the CLI commands share: proto ↔ core conversions of poses
-// and depth images, gRPC failures as CLI exits, angle and number formatting.
+// and depth images, gRPC failures as CLI exits, connecting to both servers,
+// angle and number formatting.
 
 #include <grpcpp/grpcpp.h>
 
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "client/recognition_client.h"
+#include "client/session_client.h"
 #include "core/geometry/pose.h"
 #include "core/render/depth_image.h"
 #include "vantage/v1/common.pb.h"
@@ -19,6 +21,14 @@ namespace vantage::cli {
 [[noreturn]] void FailGrpc(const std::string& what, const grpc::Status& st);
 
 client::Timeout Ms(double seconds);  // seconds (< 0 → 0) as a call timeout
+
+// Channels to a recognition and a session server; with wait_s > 0, first
+// waits (printing a line) until both report SERVING, else exits via FailGrpc.
+struct ServerClients {
+  std::unique_ptr<client::RecognitionClient> recognition;
+  std::unique_ptr<client::SessionClient> sessions;
+};
+ServerClients ConnectServers(const std::string& recognition, const std::string& session, double wait_s);
 
 Vec3 FromProto(const v1::Vector3& v);
 Pose3 FromProto(const v1::Pose& p);
