@@ -35,13 +35,7 @@ sed 's/^/     /' "$OUT/demo.txt" | grep -v "cluster at" | tail -12
 check "a picture per step" bash -c "n=\$(ls '$OUT/demo'/step_*.png | wc -l); \
   steps=\$(grep -c '^step ' '$OUT/demo.txt'); [ \$n -ge 2 ] && [ \$n -eq \$steps ]"
 check "step pictures are RGB PNGs" is_png_rgb "$OUT/demo/step_000.png"
-check "picture: camera view and belief chart side by side" "$PY" - "$OUT/demo/step_000.png" <<'PYEOF'
-import struct, sys
-with open(sys.argv[1], "rb") as f:
-    head = f.read(24)
-w, h = struct.unpack(">II", head[16:24])
-assert w > 640 + 600 and h == 480, (w, h)
-PYEOF
+check "picture: camera view and belief chart side by side" png_wider_than 1240 480 "$OUT/demo/step_000.png"
 check "prints each step's next view or decision" bash -c "grep -q 'next: look at object #' '$OUT/demo.txt' \
   && grep -q 'decision: object #[0-9]* is ' '$OUT/demo.txt'"
 check "prints the final decisions against the ground truth" bash -c "grep -q '^decisions vs ground truth:' '$OUT/demo.txt' \

@@ -43,13 +43,7 @@ sed 's/^/     /' "$OUT/demo.txt" | tail -24
 check "a picture per step" bash -c "n=\$(ls '$OUT/demo'/step_*.png | wc -l); \
   steps=\$(grep -c '^step ' '$OUT/demo.txt'); [ \$n -eq $((PUSHES + 1)) ] && [ \$n -eq \$steps ]"
 check "step pictures are RGB PNGs" is_png_rgb "$OUT/demo/step_000.png"
-check "picture: camera view and top view side by side" "$PY" - "$OUT/demo/step_000.png" <<'PYEOF'
-import struct, sys
-with open(sys.argv[1], "rb") as f:
-    head = f.read(24)
-w, h = struct.unpack(">II", head[16:24])
-assert w > 640 + 400 and h == 480, (w, h)
-PYEOF
+check "picture: camera view and top view side by side" png_wider_than 1040 480 "$OUT/demo/step_000.png"
 check "pose_error.png is an RGB PNG" is_png_rgb "$OUT/demo/pose_error.png"
 check "steps.json: a step per view, an entry per push, errors against the truth" "$PY" - "$OUT/demo/steps.json" "$PUSHES" <<'PYEOF'
 import json, math, sys

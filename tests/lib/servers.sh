@@ -7,6 +7,13 @@
 #   finish                     prints the summary and exits (0: no failure)
 #   is_png_rgb FILE            an 8-bit RGB PNG
 is_png_rgb() { [ "$(od -An -tx1 -j24 -N2 "$1" | tr -d ' ')" = "0802" ]; }   # bit depth 8, colour type 2
+#   png_wider_than W H FILE    a PNG more than W pixels wide and exactly H high
+png_wider_than() {
+  local w h
+  w=$((16#$(od -An -tx1 -j16 -N4 "$3" | tr -d ' \n')))
+  h=$((16#$(od -An -tx1 -j20 -N4 "$3" | tr -d ' \n')))
+  [ "$w" -gt "$1" ] && [ "$h" -eq "$2" ] || { echo "     $3 is ${w}x${h}"; return 1; }
+}
 finish() {
   echo
   echo "$SUITE: $pass passed, $fail failed"
