@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "client/commands.h"
+#include "core/common/random.h"
 #include "core/mesh/mesh_io.h"
 #include "core/recognition/symmetry.h"
 #include "core/render/image_io.h"
@@ -51,8 +52,11 @@ void AddObjectsCommands(CLI::App& app) {
     SymmetryOptions o;
     o.tolerance_fraction = *sym_tol;
     std::printf("%-26s %s (tolerance %.1f %% of the diameter)\n", "name", "symmetry", 100 * o.tolerance_fraction);
-    for (const auto& m : db.models()) {
-      const ModelSymmetry found = FindSymmetry(m.mesh, o);
+    for (int i = 0; i < db.size(); ++i) {
+      const ObjectModel& m = db.models()[i];
+      SymmetryOptions so = o;
+      so.seed = DeriveSeed(o.seed, i);  // as RecognitionDatabase::Build does: the same answer as training
+      const ModelSymmetry found = FindSymmetry(m.mesh, so);
       std::printf("%-26s %s\n", m.name.c_str(), found.Describe().c_str());
       std::fflush(stdout);
     }
