@@ -589,6 +589,9 @@ int main(int argc, char** argv) {
   app.add_option("--objects", objects_range, "--part scenes: objects per scene, MIN MAX (default 5 10)")->expected(2);
   app.add_option("--distance", distance_range, "--part scenes: camera distance, MIN MAX metres (default 1.0 1.3)")
       ->expected(2);
+  bool quantize_descriptors = false;
+  app.add_flag("--quantize-descriptors", quantize_descriptors,
+               "Store 8-bit descriptors in the database (the size experiment; its own cached database)");
   bool no_symmetry = false;
   app.add_flag("--no-symmetry", no_symmetry, "Train without looking for symmetries (an ablation; its own cached database)");
   bool no_symmetric_matching = false;
@@ -686,6 +689,7 @@ int main(int argc, char** argv) {
   const int num_scenes = scenes_flag.value_or(quick ? 10 : 50);
   g_symmetric_matching = !no_symmetric_matching;
   if (no_symmetry) g_db_options.symmetry.tolerance_fraction = g_db_options.symmetry.min_tolerance_m = 0;
+  g_db_options.quantize_descriptors = quantize_descriptors;
   if (auto k = ParseNoiseKind(noise_name); k.ok()) g_protocol.noise = *k;
   else return std::fprintf(stderr, "--noise: %s\n", k.status().message().c_str()), 2;
   if (!objects_range.empty()) {

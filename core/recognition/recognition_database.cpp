@@ -1,6 +1,8 @@
 #include "core/recognition/recognition_database.h"
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -14,6 +16,35 @@
 namespace vantage {
 
 namespace {
+
+// 8-bit descriptors: per row a minimum and a step, value = min + q · step.
+struct QuantisedRows {
+  std::vector<float> min, step;
+  std::vector<std::uint8_t> values;  // row-major
+};
+
+QuantisedRows Quantise(const Eigen::MatrixXf& d) {
+  QuantisedRows q;
+  const Eigen::Index rows = d.rows(), cols = d.cols();
+  q.min.resize(rows), q.step.resize(rows), q.values.resize(static_cast<size_t>(rows * cols));
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const float lo = d.row(r).minCoeff(), hi = d.row(r).maxCoeff();
+    const float step = hi > lo ? (hi - lo) / 255.0f : 0.0f;
+    q.min[r] = lo, q.step[r] = step;
+    for (Eigen::Index c = 0; c < cols; ++c)
+      q.values[static_cast<size_t>(r * cols + c)] =
+          step > 0 ? static_cast<std::uint8_t>(std::lround(std::clamp((d(r, c) - lo) / step, 0.0f, 255.0f))) : 0;
+  }
+  return q;
+}
+
+Eigen::MatrixXf Dequantise(const QuantisedRows& q, Eigen::Index rows, Eigen::Index cols) {
+  Eigen::MatrixXf d(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r)
+    for (Eigen::Index c = 0; c < cols; ++c)
+      d(r, c) = q.min[r] + static_cast<float>(q.values[static_cast<size_t>(r * cols + c)]) * q.step[r];
+  return d;
+}
 constexpr char kMagic[] = "VANTAGE-RECOGNITION-DB";
 }
 
@@ -93,6 +124,10 @@ Result<RecognitionDatabase> RecognitionDatabase::Build(const ObjectDatabase& obj
       return;
     }
     t.features = std::move(f).value();
+    if (options.quantize_descriptors) {  // what a loaded copy will hold
+      const Eigen::MatrixXf& d = t.features.descriptors;
+      t.features.descriptors = Dequantise(Quantise(d), d.rows(), d.cols());
+    }
     const int d = ++done;
     std::lock_guard lock(mutex);
     report(n_views + 2 * d);
@@ -137,7 +172,14 @@ Status RecognitionDatabase::Save(const std::string& path) const {
     w.Pod(t.centroid_T);
     w.Vector(t.features.keypoints);
     w.Pod<std::int64_t>(t.features.descriptors.cols());
-    w.Array(t.features.descriptors.data(), static_cast<std::uint64_t>(t.features.descriptors.size()));
+    if (options_.quantize_descriptors) {
+      const QuantisedRows q = Quantise(t.features.descriptors);
+      w.Vector(q.min);
+      w.Vector(q.step);
+      w.Vector(q.values);
+    } else {
+      w.Array(t.features.descriptors.data(), static_cast<std::uint64_t>(t.features.descriptors.size()));
+    }
   }
   VANTAGE_RETURN_IF_ERROR(tree_.Save(f));
   return w.ok() && f.good() ? Status::Ok() : Internal("error while writing '" + path + "'");
@@ -185,12 +227,26 @@ Result<RecognitionDatabase> RecognitionDatabase::Load(const std::string& path) {
     t.centroid_T = r.Pod<Eigen::Vector3f>();
     t.features.keypoints = r.Vector<Eigen::Vector3f>();
     const auto cols = r.Pod<std::int64_t>();
-    const auto values = r.Vector<float>();
-    if (cols <= 0 || values.size() != t.features.keypoints.size() * static_cast<size_t>(cols)) {
-      r.Fail();
-      break;
+    const auto rows = static_cast<Eigen::Index>(t.features.keypoints.size());
+    if (db.options_.quantize_descriptors) {
+      QuantisedRows q;
+      q.min = r.Vector<float>();
+      q.step = r.Vector<float>();
+      q.values = r.Vector<std::uint8_t>();
+      if (cols <= 0 || q.min.size() != static_cast<size_t>(rows) || q.step.size() != static_cast<size_t>(rows) ||
+          q.values.size() != static_cast<size_t>(rows * cols)) {
+        r.Fail();
+        break;
+      }
+      t.features.descriptors = Dequantise(q, rows, cols);
+    } else {
+      const auto values = r.Vector<float>();
+      if (cols <= 0 || values.size() != static_cast<size_t>(rows * cols)) {
+        r.Fail();
+        break;
+      }
+      t.features.descriptors = Eigen::Map<const Eigen::MatrixXf>(values.data(), rows, cols);
     }
-    t.features.descriptors = Eigen::Map<const Eigen::MatrixXf>(values.data(), static_cast<Eigen::Index>(t.features.keypoints.size()), cols);
     if (t.model_index < 0 || t.model_index >= static_cast<int>(n_models)) r.Fail();
     db.templates_.push_back(std::move(t));
   }

@@ -26,6 +26,11 @@ struct RecognitionDatabaseOptions {
   int model_samples = 12000;  // surface points per model (ICP)
   int num_threads = 2;       // feature extraction workers
   SymmetryOptions symmetry;   // each model's symmetries, found at training time
+  // Descriptors kept as 8 bits per value with a minimum and a step per
+  // descriptor (in memory as in the file, so a loaded database is the one
+  // trained). Off by default: on the built-in scenes it cut the file from
+  // 381 to 117 MB but recall from 0.839 to 0.821 (docs/BENCHMARKS.md).
+  bool quantize_descriptors = false;
   Status Validate() const;
 };
 
@@ -40,8 +45,9 @@ void VisitFields(Io& io, S& o) {
   io(o.cloud_voxel_m);
   io(o.model_samples);
   io(o.symmetry);
+  io(o.quantize_descriptors);
 }
-VANTAGE_FIELDS_COUNTED(RecognitionDatabaseOptions, 240);
+VANTAGE_FIELDS_COUNTED(RecognitionDatabaseOptions, 248);
 
 struct TemplateRecord {
   int model_index = 0;
@@ -63,7 +69,7 @@ struct ModelRecord {
 
 class RecognitionDatabase {
  public:
-  static constexpr int kFormatVersion = 5;  // 3: options written field by field; 4: X_MO; 5: symmetries
+  static constexpr int kFormatVersion = 6;  // 3: options written field by field; 4: X_MO; 5: symmetries; 6: 8-bit descriptors
 
   // Renders the templates, computes their features and trains the VP-Tree.
   static Result<RecognitionDatabase> Build(const ObjectDatabase& objects, const RecognitionDatabaseOptions& options,

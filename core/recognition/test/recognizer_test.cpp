@@ -94,6 +94,36 @@ TEST(RecognitionDatabase, SaveLoadGivesIdenticalRankings) {
   for (const char* f : {"db.bin", "cut.bin", "junk.bin"}) std::filesystem::remove(TempFile(f));
 }
 
+TEST(RecognitionDatabase, QuantisedDescriptorsAreWithinHalfAStepAndLoadAsTrained) {
+  ObjectDatabase one;
+  ASSERT_TRUE(one.Add(*ObjectDatabase::Builtin().Find("watercan")).ok());
+  RecognitionDatabaseOptions o;
+  o.templates.num_viewpoints = 6;
+  auto plain = RecognitionDatabase::Build(one, o);
+  o.quantize_descriptors = true;
+  auto quantised = RecognitionDatabase::Build(one, o);
+  ASSERT_TRUE(plain.ok() && quantised.ok());
+  ASSERT_EQ(plain->templates().size(), quantised->templates().size());
+  for (size_t i = 0; i < plain->templates().size(); ++i) {
+    const Eigen::MatrixXf& a = plain->templates()[i].features.descriptors;
+    const Eigen::MatrixXf& b = quantised->templates()[i].features.descriptors;
+    ASSERT_EQ(a.rows(), b.rows());
+    for (Eigen::Index r = 0; r < a.rows(); ++r) {
+      const float half_step = (a.row(r).maxCoeff() - a.row(r).minCoeff()) / 510.0f;
+      EXPECT_LE((a.row(r) - b.row(r)).cwiseAbs().maxCoeff(), half_step * 1.001f + 1e-7f) << "template " << i;
+    }
+  }
+  const std::string p_plain = TempFile("plain.vdb"), p_quantised = TempFile("quantised.vdb");
+  ASSERT_TRUE(plain->Save(p_plain).ok() && quantised->Save(p_quantised).ok());
+  EXPECT_LT(std::filesystem::file_size(p_quantised), 0.4 * std::filesystem::file_size(p_plain));
+  auto loaded = RecognitionDatabase::Load(p_quantised);
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  for (size_t i = 0; i < quantised->templates().size(); ++i)
+    EXPECT_EQ(loaded->templates()[i].features.descriptors, quantised->templates()[i].features.descriptors);
+  std::filesystem::remove(p_plain);
+  std::filesystem::remove(p_quantised);
+}
+
 TEST(Recognizer, ClassifiesEveryModelFromANewViewpoint) {
   auto rec = Recognizer::Create(SmallDatabase(), SmallObjects());
   ASSERT_TRUE(rec.ok()) << rec.status().ToString();
