@@ -19,14 +19,7 @@ source "$(dirname "$0")/../lib/checks.sh"
 SUITE="active demo"
 source "$(dirname "$0")/../lib/servers.sh"
 
-for m in bottles handlebottle vases; do
-  check "export $m" "$V" objects export "$m" --out "$OUT/models/$m.ply"
-done
-WORLD=(--models "$OUT/models" --viewpoints 16 --cache-dir "$OUT/cache" --threads 2)
-start recognition "$RECOGNITION" "${WORLD[@]}"
-REC="$ADDR"
-start session "$SESSION" "${WORLD[@]}" --recognition "$REC" --obs-views 16 --obs-samples 2 --pomdp-seconds 2
-SES="$ADDR"
+start_small_world bottles handlebottle vases
 
 check "active-demo runs to DONE" bash -c "'$V' active-demo --recognition '$REC' --session '$SES' --seed 4 \
   --out '$OUT/demo' --models '$OUT/models' --objects 2 --max-measurements 5 --max-steps 40 --wait-s 300 \

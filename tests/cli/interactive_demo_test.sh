@@ -23,14 +23,7 @@ SUITE="interactive demo"
 source "$(dirname "$0")/../lib/servers.sh"
 
 # MakeInteractiveDemoWorld: the target, its clutter candidates (the occluders are among them).
-for m in impactwrench bottles cups vases bathroomkit brush glasses heavyranch spraybottle apples; do
-  check "export $m" "$V" objects export "$m" --out "$OUT/models/$m.ply"
-done
-WORLD=(--models "$OUT/models" --viewpoints 16 --cache-dir "$OUT/cache" --threads 2)
-start recognition "$RECOGNITION" "${WORLD[@]}"
-REC="$ADDR"
-start session "$SESSION" "${WORLD[@]}" --recognition "$REC" --obs-views 16 --obs-samples 2 --pomdp-seconds 2
-SES="$ADDR"
+start_small_world impactwrench bottles cups vases bathroomkit brush glasses heavyranch spraybottle apples
 
 # The policy is checked before anything is connected to.
 check_fails_with "unknown policy" "--policy: unknown policy 'nonsense'" "$V" interactive-demo --recognition "$REC" \

@@ -4,6 +4,10 @@
 #   start NAME BINARY ARGS...  runs a server on 127.0.0.1 port 0 (killed after
 #                              900 s by `timeout`, and by SIGTERM when the
 #                              script exits) and sets ADDR from its port file
+#   start_small_world MODEL... exports the models to $OUT/models and starts a
+#                              recognition and a session server on them with
+#                              small, fast settings; sets REC and SES (needs
+#                              V, RECOGNITION, SESSION)
 #   finish                     prints the summary and exits (0: no failure)
 #   is_png_rgb FILE            an 8-bit RGB PNG
 is_png_rgb() { [ "$(od -An -tx1 -j24 -N2 "$1" | tr -d ' ')" = "0802" ]; }   # bit depth 8, colour type 2
@@ -33,4 +37,14 @@ start() {
   fi
   ADDR=$($PY -c "import json; print(json.load(open('$OUT/$name.port.json'))['address'])")
   echo "     $name at $ADDR"
+}
+start_small_world() {
+  for m in "$@"; do
+    check "export $m" "$V" objects export "$m" --out "$OUT/models/$m.ply"
+  done
+  local world=(--models "$OUT/models" --viewpoints 16 --cache-dir "$OUT/cache" --threads 2)
+  start recognition "$RECOGNITION" "${world[@]}"
+  REC="$ADDR"
+  start session "$SESSION" "${world[@]}" --recognition "$REC" --obs-views 16 --obs-samples 2 --pomdp-seconds 2
+  SES="$ADDR"
 }
