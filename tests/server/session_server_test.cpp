@@ -620,7 +620,7 @@ TEST_F(SessionServers, AnInProcessServerAgreesWithTheRemoteOneAndExpiresIdleSess
   World& w = TheWorld();
   // Everything comes from the cache now: the database, the observation model.
   ServerProcess local(Env("VANTAGE_SESSION_SERVER"),
-                      SessionArgs({"--in-process", "--session-idle-timeout-s", "1.5"}, "in-process"), w.dir,
+                      SessionArgs({"--in-process", "--session-idle-timeout-s", "5"}, "in-process"), w.dir,
                       "session-in-process");
   auto c = SessionClient::Connect(local.address());
   ASSERT_TRUE(c->WaitForServing(seconds(120)).ok()) << local.log();
@@ -652,7 +652,8 @@ TEST_F(SessionServers, AnInProcessServerAgreesWithTheRemoteOneAndExpiresIdleSess
   EXPECT_EQ(local.Metric("vantage_session_policies_total{source=\"file\"}"), 1);
   ASSERT_TRUE(c->CloseSession(from_file.session_id(), seconds(5)).ok());
 
-  // The reaper expires idle sessions (1.5 s here; the rule itself is tested
+  // The reaper expires idle sessions (5 s here, long enough that a loaded
+  // machine does not expire them between the calls above; the rule itself is tested
   // on an injected clock in session_registry_test): wait until it has.
   const auto end = std::chrono::steady_clock::now() + seconds(60);
   v1::ListSessionsResponse list;
