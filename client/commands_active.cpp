@@ -178,8 +178,11 @@ void RunActiveDemo(const ActiveDemoArgs& a) {
   const std::string& id = created.session_id();
   std::printf("session %s: %d hypotheses, %u planning views%s\n", id.c_str(), created.hypotheses_size(),
               created.planning_views(),
-              created.has_solve() ? (", policy " + created.solve().source() + " (solved in " +
-                                     Fixed(created.solve().solve_seconds(), 1) + " s)")
+              created.has_solve() ? (", policy " + created.solve().source() +
+                                     (created.solve().source() == "solved" || created.solve().source() == "memory"
+                                          ? " (solved in " + Fixed(created.solve().solve_seconds(), 1) + " s, " +
+                                                std::to_string(created.solve().solve_backups()) + " backups)"
+                                          : std::string()))
                                         .c_str()
                                   : "");
   // Bar labels: "yaw=60" for the one class of interest, "none" for "not of interest".

@@ -290,9 +290,13 @@ class ActiveModeSession final : public ModeSession {
 
 Result<std::unique_ptr<ModeSession>> CreateActiveSession(const ActiveBackend& backend,
                                                          const v1::CreateSessionRequest& request,
+                                                         const StopCheck& stop_solve,
                                                          v1::CreateSessionResponse* response) {
   const RecognitionDatabase& db = *backend.db->database;
   VANTAGE_ASSIGN_OR_RETURN(SessionConfig config, DecodeSessionConfig(request, db, backend.max_hypotheses));
+  if (!request.pomdp_policy().empty() && config.policy != PolicyKind::kNonMyopic)
+    return InvalidArgument("pomdp_policy is for VIEW_POLICY_NON_MYOPIC sessions; this one asks for " +
+                           v1::ViewPolicy_Name(EncodePolicy(config.policy)));
   VANTAGE_ASSIGN_OR_RETURN(HypothesisSet hyps, HypothesisSet::Create(config.classes, config.costs));
   VANTAGE_ASSIGN_OR_RETURN(std::shared_ptr<PlanningModel> pm, backend.planning->Model(std::move(hyps)));
   const StoppingRule stop{config.stop_probability};
@@ -308,7 +312,9 @@ Result<std::unique_ptr<ModeSession>> CreateActiveSession(const ActiveBackend& ba
       policy = MakeGreedyMiPolicy(pm->model, stop);
       break;
     case PolicyKind::kNonMyopic: {
-      VANTAGE_ASSIGN_OR_RETURN(PolicyHandle pomdp, backend.planning->Policy(*pm));
+      VANTAGE_ASSIGN_OR_RETURN(PolicyHandle pomdp, request.pomdp_policy().empty()
+                                                       ? backend.planning->Policy(*pm, stop_solve)
+                                                       : backend.planning->SuppliedPolicy(*pm, request.pomdp_policy()));
       policy = MakeNonMyopicPolicy(pm->model, *pomdp.policy);
       if (response) {
         v1::PolicySolve* solve = response->mutable_solve();
@@ -316,6 +322,8 @@ Result<std::unique_ptr<ModeSession>> CreateActiveSession(const ActiveBackend& ba
         solve->set_solve_seconds(pomdp.policy->solve_seconds);
         solve->set_lower_bound(pomdp.policy->lower_bound);
         solve->set_upper_bound(pomdp.policy->upper_bound);
+        solve->set_solve_backups(pomdp.policy->solve_backups);
+        if (pomdp.source == "solved") solve->set_stop(PomdpSolveStopName(pomdp.policy->stop));
       }
       break;
     }

@@ -30,10 +30,13 @@ struct ActiveBackend {
 
 // Checks the request (INVALID_ARGUMENT / NOT_FOUND naming the field,
 // RESOURCE_EXHAUSTED over max_hypotheses) and makes the session; a
-// NON_MYOPIC policy may be solved here. Fills the mode's part of `response`
-// (may be null: a session rebuilt from the store).
+// NON_MYOPIC policy may be solved here (or loaded: request.pomdp_policy),
+// and `stop_solve` (may be empty) ends such a solve with its status — the
+// client gone, its deadline passed. Fills the mode's part of `response` (may
+// be null: a session rebuilt from the store).
 Result<std::unique_ptr<ModeSession>> CreateActiveSession(const ActiveBackend& backend,
                                                          const v1::CreateSessionRequest& request,
+                                                         const StopCheck& stop_solve,
                                                          v1::CreateSessionResponse* response);
 
 }  // namespace vantage::server

@@ -1,9 +1,14 @@
 #include "server/planning_cache.h"
 
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <vector>
+
 
 #include "core/common/fnv1a.h"
 
@@ -25,20 +30,27 @@ std::string HypothesisKey(const HypothesisSet& h) {
   return k.Hex();
 }
 
+Status PlanningCacheOptions::Validate() const {
+  if (max_models < 1) return InvalidArgument("planning cache: max_models must be >= 1");
+  if (max_policy_files < 1) return InvalidArgument("planning cache: max_policy_files must be >= 1");
+  if (!(solve_max_seconds >= 0) || !std::isfinite(solve_max_seconds))
+    return InvalidArgument("planning cache: solve_max_seconds must be >= 0 (0 = no cap)");
+  return Status::Ok();
+}
+
 Result<std::unique_ptr<PlanningCache>> PlanningCache::Create(std::shared_ptr<const NominalObservationModel> nominal,
                                                              const RecognitionDatabase& db,
                                                              const ActivePlanningOptions& planning,
-                                                             std::string cache_dir, int max_models) {
+                                                             PlanningCacheOptions options) {
   if (!nominal) return InvalidArgument("planning cache: no nominal observation model");
   VANTAGE_RETURN_IF_ERROR(planning.Validate());
-  if (max_models < 1) return InvalidArgument("planning cache: max_models must be >= 1");
+  VANTAGE_RETURN_IF_ERROR(options.Validate());
   std::unique_ptr<PlanningCache> c(new PlanningCache());
   c->nominal_ = std::move(nominal);
   c->db_ = &db;
   c->planning_ = planning;
   VANTAGE_ASSIGN_OR_RETURN(c->views_, PlanningViews::Create(planning.views));
-  c->cache_dir_ = std::move(cache_dir);
-  c->max_models_ = max_models;
+  c->options_ = std::move(options);
   return c;
 }
 
@@ -59,7 +71,7 @@ Result<std::shared_ptr<PlanningModel>> PlanningCache::Model(HypothesisSet hypoth
   std::lock_guard lock(mutex_);
   auto [it, inserted] = models_.emplace(key, built);
   if (!inserted) return it->second;
-  while (static_cast<int>(models_.size()) > max_models_) {
+  while (static_cast<int>(models_.size()) > options_.max_models) {
     auto victim = models_.end();
     for (auto m = models_.begin(); m != models_.end(); ++m)
       if (m->second.use_count() == 1 && m->first != key &&
@@ -72,20 +84,75 @@ Result<std::shared_ptr<PlanningModel>> PlanningCache::Model(HypothesisSet hypoth
 }
 
 std::string PlanningCache::PolicyPath(const PlanningModel& pm) const {
-  if (cache_dir_.empty()) return "";
+  if (options_.cache_dir.empty()) return "";
   Fnv1a h;
   h.String(nominal_->key());
   h.String(pm.key);
   WriteFields(h, planning_);
-  return (std::filesystem::path(cache_dir_) / ("active-policy-" + h.Hex() + ".policy")).string();
+  return (std::filesystem::path(options_.cache_dir) / ("active-policy-" + h.Hex() + ".policy")).string();
 }
 
-Result<PolicyHandle> PlanningCache::Policy(PlanningModel& pm) {
+void PlanningCache::TrimPolicyFiles(const std::string& keep) const {
+  namespace fs = std::filesystem;
+  struct File {
+    fs::path path;
+    fs::file_time_type time;
+    std::uintmax_t bytes = 0;
+  };
+  std::vector<File> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(options_.cache_dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("active-policy-", 0) != 0 || e.path().extension() != ".policy") continue;
+    std::error_code fe;
+    File f{e.path(), e.last_write_time(fe), e.file_size(fe)};
+    if (!fe) files.push_back(std::move(f));
+  }
+  std::sort(files.begin(), files.end(), [](const File& a, const File& b) { return a.time > b.time; });  // newest first
+  std::size_t count = 0;
+  std::uintmax_t bytes = 0;
+  for (const File& f : files) {
+    const bool is_keep = f.path.string() == keep;
+    if (is_keep || (count + 1 <= static_cast<std::size_t>(options_.max_policy_files) &&
+                    bytes + f.bytes <= options_.max_policy_bytes)) {
+      ++count;
+      bytes += f.bytes;
+      continue;
+    }
+    std::error_code re;
+    fs::remove(f.path, re);
+    if (!re) spdlog::info("policy cache: removed '{}' ({} bytes; bounds {} files, {} bytes)", f.path.string(), f.bytes,
+                          options_.max_policy_files, options_.max_policy_bytes);
+  }
+}
+
+Result<PolicyHandle> PlanningCache::SuppliedPolicy(PlanningModel& pm, const std::string& name) {
+  if (options_.policy_dir.empty())
+    return FailedPrecondition("pomdp_policy '" + Clip(name) +
+                              "': this server reads no supplied policies (start it with --policy-dir DIR)");
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos ||
+      name.find('\\') != std::string::npos || name.find('\0') != std::string::npos)
+    return InvalidArgument("pomdp_policy '" + Clip(name) + "' must be a plain file name in the server's --policy-dir");
+  std::lock_guard lock(pm.solve_mutex);
+  if (auto it = pm.supplied.find(name); it != pm.supplied.end()) return PolicyHandle{it->second.get(), "supplied"};
+  const std::string path = (std::filesystem::path(options_.policy_dir) / name).string();
+  auto loaded = LoadActivePolicy(pm.model, path, planning_.pomdp);
+  if (!loaded.ok()) {
+    const Status& st = loaded.status();
+    return Status(st.code(), "pomdp_policy: " + st.message());
+  }
+  spdlog::info("supplied policy '{}' loaded: {} alpha vectors", path, loaded->policy.alpha_vectors.size());
+  auto& slot = pm.supplied[name];
+  slot = std::make_unique<const ActivePomdpPolicy>(std::move(loaded).value());
+  return PolicyHandle{slot.get(), "supplied"};
+}
+
+Result<PolicyHandle> PlanningCache::Policy(PlanningModel& pm, const StopCheck& stop) {
   std::lock_guard lock(pm.solve_mutex);
   if (pm.pomdp) return PolicyHandle{&*pm.pomdp, "memory"};
   const std::string path = PolicyPath(pm);
   if (!path.empty() && std::filesystem::exists(path)) {
-    auto loaded = LoadActivePolicy(pm.model, path);
+    auto loaded = LoadActivePolicy(pm.model, path, planning_.pomdp);
     if (loaded.ok()) {
       spdlog::info("non-myopic policy loaded from '{}'", path);
       pm.pomdp = std::move(loaded).value();
@@ -93,14 +160,33 @@ Result<PolicyHandle> PlanningCache::Policy(PlanningModel& pm) {
     }
     spdlog::warn("the cached policy '{}' is unusable ({}); solving again", path, loaded.status().ToString());
   }
-  spdlog::info("solving the POMDP of {} hypotheses x {} viewpoints ({:.1f} s budget)...", pm.model.hypotheses().size(),
-               pm.model.views().size(), planning_.solve_seconds);
-  VANTAGE_ASSIGN_OR_RETURN(ActivePomdpPolicy solved, SolveActivePomdp(pm.model, planning_));
-  spdlog::info("POMDP solved in {:.1f} s: expected reward in [{:.2f}, {:.2f}]", solved.solve_seconds,
-               solved.lower_bound, solved.upper_bound);
-  if (!path.empty()) {
+  spdlog::info("solving the POMDP of {} hypotheses x {} viewpoints ({} backups, cap {:.0f} s)...",
+               pm.model.hypotheses().size(), pm.model.views().size(), planning_.solve_backups,
+               options_.solve_max_seconds);
+  PomdpSolveLimits limits;
+  limits.max_seconds = options_.solve_max_seconds;
+  limits.max_memory_bytes = options_.solve_max_memory_bytes;
+  limits.stop = stop;
+  auto solve = SolveActivePomdp(pm.model, planning_, limits);
+  // The solver's memory goes back to the system now, not at the next allocation peak.
+  malloc_trim(0);
+  if (!solve.ok()) {
+    const Status& st = solve.status();
+    if (st.code() == StatusCode::kResourceExhausted)
+      return ResourceExhausted(st.message() + " (--pomdp-max-memory-mb; fewer hypotheses fit)");
+    return st;
+  }
+  ActivePomdpPolicy solved = std::move(solve).value();
+  spdlog::info("POMDP solved in {:.1f} s, {} backups ({}): expected reward in [{:.2f}, {:.2f}]",
+               solved.solve_seconds, solved.solve_backups, PomdpSolveStopName(solved.stop), solved.lower_bound,
+               solved.upper_bound);
+  if (!solved.reproducible()) {
+    spdlog::warn("the solve hit its wall-time cap of {:.0f} s before its {} backups: the policy depends on this "
+                 "machine's load and is kept in memory only (raise --pomdp-max-seconds or lower --pomdp-backups)",
+                 options_.solve_max_seconds, planning_.solve_backups);
+  } else if (!path.empty()) {
     std::error_code ec;
-    std::filesystem::create_directories(cache_dir_, ec);
+    std::filesystem::create_directories(options_.cache_dir, ec);
     const std::string tmp = path + ".tmp." + std::to_string(getpid());
     Status st = SaveActivePolicy(solved, tmp);
     if (st.ok()) {
@@ -109,9 +195,10 @@ Result<PolicyHandle> PlanningCache::Policy(PlanningModel& pm) {
     }
     if (st.ok()) {
       spdlog::info("cached the policy as '{}'", path);
+      TrimPolicyFiles(path);
     } else {
       std::filesystem::remove(tmp, ec);
-      spdlog::warn("cannot cache the policy in '{}': {}", cache_dir_, st.ToString());
+      spdlog::warn("cannot cache the policy in '{}': {}", options_.cache_dir, st.ToString());
     }
   }
   pm.pomdp = std::move(solved);

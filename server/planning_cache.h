@@ -8,8 +8,12 @@
 //
 // The policy file's name is a hash of what decides the policy: the nominal
 // model's key, the hypotheses and costs, and every field of
-// ActivePlanningOptions (VisitFields), so a cached policy can never belong
-// to other options.
+// ActivePlanningOptions (VisitFields: the backup budget and seed, not the
+// wall-time cap), so a cached policy can never belong to other options. A
+// solve stopped by the wall-time cap is not reproducible and is not written.
+// The cache directory is bounded (files and bytes; oldest removed first).
+// Policies a client names (CreateSession.pomdp_policy) come from a separate
+// directory and are checked against the model.
 #include <atomic>
 #include <map>
 #include <memory>
@@ -31,12 +35,27 @@ struct PlanningModel {
   const ObservationModel model;
   std::mutex solve_mutex;                  // one solve per model; later callers wait for it
   std::optional<ActivePomdpPolicy> pomdp;  // guarded by solve_mutex; never changes once set
+  // Supplied policies by file name; guarded by solve_mutex; never removed.
+  std::map<std::string, std::unique_ptr<const ActivePomdpPolicy>> supplied;
   std::atomic<std::int64_t> last_used{0};  // a use counter (LRU order)
 };
 
 struct PolicyHandle {
   const ActivePomdpPolicy* policy = nullptr;
-  std::string source;  // "memory", "file" or "solved"
+  std::string source;  // "memory", "file", "solved" or "supplied"
+};
+
+struct PlanningCacheOptions {
+  std::string cache_dir;  // solved policies are written here; "" = memory only
+  int max_models = 16;    // observation models kept in memory (unused ones evicted beyond)
+  // Bounds of the policy files in cache_dir: beyond either, the oldest go first.
+  int max_policy_files = 32;
+  std::size_t max_policy_bytes = std::size_t{1} << 30;
+  // A solve's wall-time cap (0 = none) and memory bound (0 = none).
+  double solve_max_seconds = 300;
+  std::size_t solve_max_memory_bytes = std::size_t{2} << 30;
+  std::string policy_dir;  // where supplied policies are looked up; "" = none allowed
+  Status Validate() const;
 };
 
 class PlanningCache {
@@ -44,13 +63,16 @@ class PlanningCache {
   // `db` must outlive the cache.
   static Result<std::unique_ptr<PlanningCache>> Create(std::shared_ptr<const NominalObservationModel> nominal,
                                                        const RecognitionDatabase& db,
-                                                       const ActivePlanningOptions& planning, std::string cache_dir,
-                                                       int max_models);
+                                                       const ActivePlanningOptions& planning,
+                                                       PlanningCacheOptions options);
 
   // The shared model of a hypothesis set (built on first use, tens of ms).
   Result<std::shared_ptr<PlanningModel>> Model(HypothesisSet hypotheses);
-  // Its solved policy (solving takes planning.solve_seconds at most).
-  Result<PolicyHandle> Policy(PlanningModel& model);
+  // Its solved policy (a solve takes planning.solve_backups backups, cut
+  // short by the limits; `stop` ends it with its status — nothing is kept).
+  Result<PolicyHandle> Policy(PlanningModel& model, const StopCheck& stop = {});
+  // The policy in file `name` of the policy dir, checked against the model.
+  Result<PolicyHandle> SuppliedPolicy(PlanningModel& model, const std::string& name);
   // The .policy file a model's policy is cached in ("" without a cache dir).
   std::string PolicyPath(const PlanningModel& model) const;
 
@@ -59,12 +81,14 @@ class PlanningCache {
 
  private:
   PlanningCache() = default;
+  // Removes the oldest policy files beyond the bounds, never `keep`.
+  void TrimPolicyFiles(const std::string& keep) const;
+
   std::shared_ptr<const NominalObservationModel> nominal_;
   const RecognitionDatabase* db_ = nullptr;
   ActivePlanningOptions planning_;
   PlanningViews views_;
-  std::string cache_dir_;
-  int max_models_ = 16;
+  PlanningCacheOptions options_;
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<PlanningModel>> models_;
   std::atomic<std::int64_t> uses_{0};

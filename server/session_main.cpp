@@ -50,7 +50,12 @@ struct Flags {
   // 20 ≈ 3.6 h) and is cached; see server/README.md.
   int obs_views = 128;
   int obs_samples = 3;
-  double pomdp_seconds = 20;
+  std::int64_t pomdp_backups = kDefaultActiveSolveBackups;
+  double pomdp_max_seconds = 300;
+  double pomdp_max_memory_mb = 2048;
+  std::string policy_dir;
+  int policy_cache_max_files = 32;
+  double policy_cache_max_mb = 1024;
   double session_idle_timeout_s = 600;
   std::string session_store;  // default: sqlite:<cache dir>/sessions.db, memory: without a cache dir
   int max_sessions = 64;
@@ -58,6 +63,8 @@ struct Flags {
   int rollout_workers = 0;  // 0 = --threads
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 };
+
+std::size_t MegabytesToBytes(double mb) { return static_cast<std::size_t>(mb * (1 << 20)); }
 
 double SecondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -147,8 +154,13 @@ int Run(const Flags& flags) {
   so.max_message_bytes = flags.serving.max_message_bytes();
   so.registry.max_sessions = flags.max_sessions;
   so.registry.idle_timeout_s = flags.session_idle_timeout_s;
-  so.planning.solve_seconds = flags.pomdp_seconds;
-  so.cache_dir = flags.cache_dir;
+  so.planning.solve_backups = flags.pomdp_backups;
+  so.policies.cache_dir = flags.cache_dir;
+  so.policies.solve_max_seconds = flags.pomdp_max_seconds;
+  so.policies.solve_max_memory_bytes = MegabytesToBytes(flags.pomdp_max_memory_mb);
+  so.policies.policy_dir = flags.policy_dir;
+  so.policies.max_policy_files = flags.policy_cache_max_files;
+  so.policies.max_policy_bytes = MegabytesToBytes(flags.policy_cache_max_mb);
   so.rollout_workers = flags.rollout_workers > 0 ? flags.rollout_workers : flags.threads;
   if (Status st = so.Validate(); !st.ok()) {
     spdlog::error("{}", st.message());
@@ -295,8 +307,30 @@ int main(int argc, char** argv) {
                  "Detector runs per (fine viewpoint, model) of the observation model (dissertation: 20; the build "
                  "time grows linearly with it, see server/README.md)")
       ->capture_default_str();
-  app.add_option("--pomdp-seconds", f.pomdp_seconds,
-                 "Solve budget of a NON_MYOPIC policy, seconds (once per hypothesis set and costs; then cached)")
+  app.add_option("--pomdp-backups", f.pomdp_backups,
+                 "Solve budget of a NON_MYOPIC policy, in backups (once per hypothesis set and costs; then cached). "
+                 "The same budget and model give the same policy on any machine")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--pomdp-max-seconds", f.pomdp_max_seconds,
+                 "Wall-time cap of a solve, seconds (0 = none); a solve it stops is used but not cached")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--pomdp-max-memory-mb", f.pomdp_max_memory_mb,
+                 "Memory bound of a solve, MiB (0 = none): CreateSession is RESOURCE_EXHAUSTED before solving a model "
+                 "whose solve could need more")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--policy-dir", f.policy_dir,
+                 "Directory of .policy files (APPL/SARSOP XML) that CreateSession may name in pomdp_policy "
+                 "(default: none allowed)");
+  app.add_option("--policy-cache-max-files", f.policy_cache_max_files,
+                 "Solved policies kept in the cache dir (oldest removed first)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--policy-cache-max-mb", f.policy_cache_max_mb,
+                 "Bytes of solved policies kept in the cache dir, MiB (oldest removed first)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--session-idle-timeout-s", f.session_idle_timeout_s,
                  "A session without a call for this many seconds is closed")

@@ -24,7 +24,7 @@ Status SessionServiceOptions::Validate() const {
   VANTAGE_RETURN_IF_ERROR(registry.Validate());
   VANTAGE_RETURN_IF_ERROR(planning.Validate());
   if (max_hypotheses < 2) return InvalidArgument("max_hypotheses must be >= 2");
-  if (max_cached_models < 1) return InvalidArgument("max_cached_models must be >= 1");
+  VANTAGE_RETURN_IF_ERROR(policies.Validate());
   if (rollout_workers < 1 || rollout_workers > 256) return InvalidArgument("--rollout-workers must be in 1..256");
   if (max_particles < 1 || max_candidates < 1) return InvalidArgument("max_particles and max_candidates must be >= 1");
   VANTAGE_RETURN_IF_ERROR(interactive.Validate());
@@ -63,7 +63,7 @@ Status SessionServiceImpl::SetBackend(std::shared_ptr<const SessionBackend> back
   auto ready = std::make_shared<Ready>();
   VANTAGE_ASSIGN_OR_RETURN(ready->planning,
                            PlanningCache::Create(backend->nominal, *backend->db->database, options_.planning,
-                                                 options_.cache_dir, options_.max_cached_models));
+                                                 options_.policies));
   ActiveBackend& a = ready->active;
   a.db = backend->db;
   a.classifier = backend->classifier;
@@ -86,7 +86,7 @@ Status SessionServiceImpl::SetBackend(std::shared_ptr<const SessionBackend> back
   registry_.SetRebuild([this, shared](const SessionRecord& record) -> Result<std::unique_ptr<ModeSession>> {
     v1::CreateSessionRequest request;
     if (!request.ParseFromString(record.config)) return DataLoss("its CreateSessionRequest does not parse");
-    return MakeSession(*shared, request, nullptr);
+    return MakeSession(*shared, request, {}, nullptr);
   });
   {
     std::lock_guard lock(ready_mutex_);
@@ -116,10 +116,11 @@ Status SessionServiceImpl::Unavailable() const {
 
 Result<std::unique_ptr<ModeSession>> SessionServiceImpl::MakeSession(const Ready& ready,
                                                                      const v1::CreateSessionRequest& request,
+                                                                     const StopCheck& stop,
                                                                      v1::CreateSessionResponse* response) const {
   switch (request.mode()) {
     case v1::SESSION_MODE_ACTIVE:
-      return CreateActiveSession(ready.active, request, response);
+      return CreateActiveSession(ready.active, request, stop, response);
     case v1::SESSION_MODE_INTERACTIVE:
       return CreateInteractiveSession(ready.interactive, request, response);
     case v1::SESSION_MODE_UNSPECIFIED:
@@ -145,9 +146,11 @@ grpc::Status SessionServiceImpl::CreateSession(grpc::ServerContext* context, con
     if (open >= options_.registry.max_sessions)
       return ResourceExhausted(std::to_string(open) + " sessions are open, the server's limit (--max-sessions); " +
                                "close one (CloseSession) or wait for idle ones to expire");
-    VANTAGE_ASSIGN_OR_RETURN(std::unique_ptr<ModeSession> session, MakeSession(*ready, *request, response));
-    // A solve may outlast the client's deadline: then no session is opened.
-    VANTAGE_RETURN_IF_ERROR(CallStopReason(context, "before the session was opened (the policy is cached now)"));
+    // A solve stops when the client goes or its deadline passes (nothing is
+    // cached then); a session is opened only for a client still waiting.
+    const CallContext call = MakeCall(context, "while the NON_MYOPIC policy was solved (nothing was cached)");
+    VANTAGE_ASSIGN_OR_RETURN(std::unique_ptr<ModeSession> session, MakeSession(*ready, *request, call.stop, response));
+    VANTAGE_RETURN_IF_ERROR(CallStopReason(context, "before the session was opened"));
     VANTAGE_ASSIGN_OR_RETURN(std::shared_ptr<LiveSession> live,
                              registry_.Create(request->mode(), request->SerializeAsString(), std::move(session)));
     response->set_session_id(live->id);

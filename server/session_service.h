@@ -41,11 +41,10 @@ struct SessionBackend {
 struct SessionServiceOptions {
   std::size_t max_message_bytes = 64u << 20;  // the gRPC limit; images declaring more pixels are RESOURCE_EXHAUSTED
   RegistryOptions registry;                   // --max-sessions, --session-idle-timeout-s
-  ActivePlanningOptions planning;             // planning views, POMDP, solve budget and seed (--pomdp-seconds)
-  std::string cache_dir;                      // .policy files of solved POMDPs; empty = memory only
+  ActivePlanningOptions planning;             // planning views, POMDP, solve budget and seed (--pomdp-backups)
+  PlanningCacheOptions policies;              // policy cache dir and bounds, solve limits, --policy-dir
   ActiveSessionOptions session;               // per session; its seed is the request's
   int max_hypotheses = 512;                   // per session (RESOURCE_EXHAUSTED beyond)
-  int max_cached_models = 16;                 // observation models kept for reuse (unused ones are evicted)
   InteractiveOptions interactive;             // INTERACTIVE sessions' defaults (a request overrides some)
   int rollout_workers = 2;                    // threads of the push rollouts, shared by all sessions
   int max_particles = 2000;                   // per INTERACTIVE session (RESOURCE_EXHAUSTED beyond)
@@ -90,7 +89,7 @@ class SessionServiceImpl final : public v1::SessionService::Service {
   struct Ready;
   std::shared_ptr<const Ready> Backend() const;
   Status Unavailable() const;
-  Result<std::unique_ptr<ModeSession>> MakeSession(const Ready& ready, const v1::CreateSessionRequest& request,
+  Result<std::unique_ptr<ModeSession>> MakeSession(const Ready& ready, const v1::CreateSessionRequest& request, const StopCheck& stop,
                                                    v1::CreateSessionResponse* response) const;
   void UpdateOpenSessions();
   void ReaperLoop();

@@ -235,7 +235,8 @@ json RunPolicy(const ViewPolicy& policy, const ObservationModel& model, const st
 int main(int argc, char** argv) {
   std::string json_path, cache = "bench-cache";
   int per_hypothesis = 10, starts = 50;
-  double pomdp_seconds = 60;
+  std::int64_t pomdp_backups = 3 * kDefaultActiveSolveBackups;
+  std::string pomdp_policy;
   std::uint64_t seed = 1;
   bool trace = false;
   ObservationModelOptions obs = bench::DissertationObservationModel();
@@ -246,9 +247,14 @@ int main(int argc, char** argv) {
   app.add_option("--scenes-per-hypothesis", per_hypothesis, "Scenes per true hypothesis")->capture_default_str();
   app.add_option("--starts", starts, "Episodes from random starting viewpoints per scene and policy")
       ->capture_default_str();
-  app.add_option("--pomdp-seconds", pomdp_seconds, "Time budget of the offline POMDP solve, seconds")
-      ->check(bench::Positive())
+  app.add_option("--pomdp-backups", pomdp_backups,
+                 "Budget of the offline POMDP solve, backups (the same budget and seed give the same policy)")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--pomdp-policy", pomdp_policy,
+                 "Run the non-myopic policy from this .policy file (APPL/SARSOP XML for the model bench_pomdp "
+                 "--pomdp-out exports) instead of solving")
+      ->check(CLI::ExistingFile);
   app.add_option("--seed", seed, "Seed of the scenes, the sensor noise, the starts and the solver")
       ->capture_default_str();
   app.add_flag("--trace", trace, "Print the first episode of every scene");
@@ -292,10 +298,18 @@ int main(int argc, char** argv) {
 
     ActivePomdpOptions po;
     const double t_solve = bench::NowSeconds();
-    auto pomdp = OrDie(SolveActivePomdp(model, po, pomdp_seconds, seed), "POMDP");
-    std::printf("POMDP solved in %.1f s: root bounds [%.3f, %.3f] (costs %.3f .. %.3f)\n",
-                bench::NowSeconds() - t_solve, pomdp.lower_bound, pomdp.upper_bound, -pomdp.upper_bound,
-                -pomdp.lower_bound);
+    ActivePomdpPolicy pomdp;
+    if (pomdp_policy.empty()) {
+      pomdp = OrDie(SolveActivePomdp(model, po, pomdp_backups, seed), "POMDP");
+      std::printf("POMDP solved in %.1f s, %lld backups (%s): root bounds [%.3f, %.3f] (costs %.3f .. %.3f)\n",
+                  bench::NowSeconds() - t_solve, static_cast<long long>(pomdp.solve_backups),
+                  PomdpSolveStopName(pomdp.stop), pomdp.lower_bound, pomdp.upper_bound, -pomdp.upper_bound,
+                  -pomdp.lower_bound);
+    } else {
+      pomdp = OrDie(LoadActivePolicy(model, pomdp_policy, po), "the --pomdp-policy file");
+      std::printf("non-myopic policy from '%s': %zu alpha vectors\n", pomdp_policy.c_str(),
+                  pomdp.policy.alpha_vectors.size());
+    }
     const auto nonmyopic = MakeNonMyopicPolicy(model, pomdp);
     const auto stat = MakeStaticPolicy(model);
     const auto rnd = MakeRandomPolicy(model);
@@ -336,7 +350,10 @@ int main(int argc, char** argv) {
                           {"build_seconds", nominal->build_seconds()},
                           {"threads", threads}}},
                         {"pomdp",
-                         {{"budget_seconds", pomdp_seconds},
+                         {{"budget_backups", pomdp_backups},
+                          {"policy_file", pomdp_policy},
+                          {"seconds", pomdp.solve_seconds},
+                          {"stop", pomdp_policy.empty() ? PomdpSolveStopName(pomdp.stop) : "file"},
                           {"lower_bound", pomdp.lower_bound},
                           {"upper_bound", pomdp.upper_bound},
                           {"alpha_vectors", pomdp.policy.alpha_vectors.size()}}},

@@ -82,7 +82,8 @@ RgbImage HeatMap(const std::vector<Trial>& trials, int n_yaw, int n_roll, double
 
 int main(int argc, char** argv) {
   std::string json_path, png_path, cache = "bench-cache";
-  double step_deg = 7.5, pomdp_seconds = 60;
+  double step_deg = 7.5;
+  std::int64_t pomdp_backups = 3 * kDefaultActiveSolveBackups;
   std::uint64_t seed = 1;
   const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   ObservationModelOptions obs = bench::DissertationObservationModel();
@@ -94,7 +95,7 @@ int main(int argc, char** argv) {
   app.add_option("--step-deg", step_deg, "Step of the sweep of the true yaw and roll, degrees (dissertation: 7.5)")
       ->check(bench::Positive())
       ->capture_default_str();
-  app.add_option("--pomdp-seconds", pomdp_seconds, "Time budget of the offline POMDP solve, seconds")
+  app.add_option("--pomdp-backups", pomdp_backups, "Budget of the offline POMDP solve, backups")
       ->check(bench::Positive())
       ->capture_default_str();
   app.add_option("--seed", seed, "Seed of the solver, the starts and the sensor noise")->capture_default_str();
@@ -109,8 +110,9 @@ int main(int argc, char** argv) {
   const ObservationModel model =
       bench::ProjectModel(setup, OrDie(HypothesisSet::Create({{"watercan", YawRollHypotheses(6, 4)}}), "hypotheses"));
   const HypothesisSet& hyps = model.hypotheses();
-  std::printf("solving the POMDP (%d hypotheses, %d s budget)...\n", hyps.size(), static_cast<int>(pomdp_seconds));
-  const auto pomdp = OrDie(SolveActivePomdp(model, ActivePomdpOptions{}, pomdp_seconds, seed), "POMDP");
+  std::printf("solving the POMDP (%d hypotheses, %lld backups)...\n", hyps.size(),
+              static_cast<long long>(pomdp_backups));
+  const auto pomdp = OrDie(SolveActivePomdp(model, ActivePomdpOptions{}, pomdp_backups, seed), "POMDP");
   std::printf("POMDP bounds [%.3f, %.3f], %zu alpha vectors\n", pomdp.lower_bound, pomdp.upper_bound,
               pomdp.policy.alpha_vectors.size());
   const auto policy = MakeNonMyopicPolicy(model, pomdp);
@@ -230,7 +232,7 @@ int main(int argc, char** argv) {
   out["machine"] = bench::Machine();
   out["step_deg"] = step_deg;
   out["observation_model"] = {{"fine_viewpoints", obs.num_fine_viewpoints}, {"samples", obs.samples}};
-  out["pomdp"] = {{"budget_s", pomdp_seconds}, {"lower", pomdp.lower_bound}, {"upper", pomdp.upper_bound}};
+  out["pomdp"] = {{"budget_backups", pomdp_backups}, {"seconds", pomdp.solve_seconds}, {"lower", pomdp.lower_bound}, {"upper", pomdp.upper_bound}};
   out["orientations"] = trials.size();
   out["called_watercan_share"] = static_cast<double>(called) / trials.size();
   out["mean_measurements"] = sum_meas / trials.size();

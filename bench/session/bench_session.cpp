@@ -88,7 +88,7 @@ double Ms(double t0) { return 1000 * (bench::NowSeconds() - t0); }
 int main(int argc, char** argv) {
   std::string cache = "build/bench-cache", store_dir = "/tmp/vantage-bench-session", json_path, policy_name = "non-myopic";
   int obs_samples = 20, obs_views = 128, sessions = 4, views = 12;
-  double pomdp_seconds = 20;
+  std::int64_t pomdp_backups = kDefaultActiveSolveBackups;
   std::uint64_t seed = 1;
   CLI::App app{"bench_session: Observe and NextBestView in the session service, durable store against memory:"};
   app.add_option("--db-cache", cache, "Cache of the recognition database and observation model")->capture_default_str();
@@ -98,7 +98,7 @@ int main(int argc, char** argv) {
   app.add_option("--views", views, "Observe + NextBestView calls per session")->capture_default_str();
   app.add_option("--policy", policy_name, "View policy of the sessions (static, random, greedy-mi, non-myopic)")
       ->capture_default_str();
-  app.add_option("--pomdp-seconds", pomdp_seconds, "Solve budget of a non-myopic policy (solved once, then cached)")
+  app.add_option("--pomdp-backups", pomdp_backups, "Solve budget of a non-myopic policy, backups (solved once, then cached)")
       ->capture_default_str();
   app.add_option("--store-dir", store_dir, "Where the SQLite store is made (emptied first)")->capture_default_str();
   app.add_option("--seed", seed, "Seed of the scenes, cameras and sensor noise")->capture_default_str();
@@ -133,8 +133,8 @@ int main(int argc, char** argv) {
   fs::remove_all(store_dir);
   fs::create_directories(store_dir);
   server::SessionServiceOptions so;
-  so.planning.solve_seconds = pomdp_seconds;
-  so.cache_dir = cache;
+  so.planning.solve_backups = pomdp_backups;
+  so.policies.cache_dir = cache;
   const std::string sqlite_path = store_dir + "/sessions.db";
   std::string notice;
   server::SessionServiceImpl durable(so, nullptr, OrDie(server::OpenSessionStore("sqlite:" + sqlite_path, &notice), "store"));

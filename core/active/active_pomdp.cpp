@@ -95,17 +95,18 @@ PomdpBelief ActiveBelief(int view, const Belief& belief) {
 Status ActivePlanningOptions::Validate() const {
   VANTAGE_RETURN_IF_ERROR(views.Validate());
   VANTAGE_RETURN_IF_ERROR(pomdp.Validate());
-  if (!(solve_seconds > 0) || !std::isfinite(solve_seconds))
-    return InvalidArgument("planning.solve_seconds must be > 0 (got " + std::to_string(solve_seconds) + ")");
+  if (solve_backups < 1)
+    return InvalidArgument("planning.solve_backups must be >= 1 (got " + std::to_string(solve_backups) + ")");
   return Status::Ok();
 }
 
-Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePlanningOptions& planning) {
-  return SolveActivePomdp(model, planning.pomdp, planning.solve_seconds, planning.solve_seed);
+Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePlanningOptions& planning,
+                                           const PomdpSolveLimits& limits) {
+  return SolveActivePomdp(model, planning.pomdp, planning.solve_backups, planning.solve_seed, limits);
 }
 
 Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options,
-                                           double seconds, std::uint64_t seed) {
+                                           std::int64_t backups, std::uint64_t seed, const PomdpSolveLimits& limits) {
   VANTAGE_ASSIGN_OR_RETURN(PomdpModel pomdp, BuildActivePomdp(model, options));
   const int X = model.views().size(), M = model.hypotheses().size(), Z = model.num_observations();
   std::vector<PomdpRoot> roots;
@@ -120,10 +121,10 @@ Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const 
       roots.push_back({ActiveBelief(x, post), pz / X});
     }
   PomdpSolverOptions so;
-  so.time_budget_s = seconds;
+  so.max_backups = backups;
   so.seed = seed;
   so.target_gap = 1e-2;
-  VANTAGE_ASSIGN_OR_RETURN(PomdpSolution sol, SolvePomdp(pomdp, roots, so));
+  VANTAGE_ASSIGN_OR_RETURN(PomdpSolution sol, SolvePomdp(pomdp, roots, so, limits));
   ActivePomdpPolicy out;
   out.policy = std::move(sol.policy);
   out.num_views = X;
@@ -132,24 +133,44 @@ Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const 
   out.upper_bound = sol.upper;
   out.history = std::move(sol.history);
   out.solve_seconds = sol.elapsed_s;
+  out.solve_backups = sol.num_backups;
+  out.stop = sol.stop;
   return out;
+}
+
+Status CheckPolicyFits(const PomdpPolicy& policy, const PomdpModel& pomdp) {
+  if (policy.alpha_vectors.empty()) return InvalidArgument("the policy has no alpha vectors");
+  for (std::size_t k = 0; k < policy.alpha_vectors.size(); ++k) {
+    const AlphaVector& a = policy.alpha_vectors[k];
+    if (static_cast<int>(a.values.size()) != pomdp.num_states)
+      return InvalidArgument("policy vector " + std::to_string(k) + " has " + std::to_string(a.values.size()) +
+                             " values; the model has " + std::to_string(pomdp.num_states) + " states");
+    if (a.action < 0 || a.action >= pomdp.num_actions)
+      return InvalidArgument("policy vector " + std::to_string(k) + " has action " + std::to_string(a.action) +
+                             "; the model has " + std::to_string(pomdp.num_actions) + " actions (0.." +
+                             std::to_string(pomdp.num_actions - 1) + ")");
+  }
+  return Status::Ok();
 }
 
 Status SaveActivePolicy(const ActivePomdpPolicy& policy, const std::string& path) {
   return WritePolicyFile(policy.policy, path, "vantage-active");
 }
 
-Result<ActivePomdpPolicy> LoadActivePolicy(const ObservationModel& model, const std::string& path) {
-  const int X = model.views().size(), M = model.hypotheses().size();
-  VANTAGE_ASSIGN_OR_RETURN(PomdpPolicy p, ReadPolicyFile(path, X * M + 1));
-  for (const auto& a : p.alpha_vectors)
-    if (a.action < 0 || a.action >= X + M)
-      return InvalidArgument("policy '" + path + "' has action " + std::to_string(a.action) + "; the model has " +
-                             std::to_string(X + M));
+Result<ActivePomdpPolicy> LoadActivePolicy(const ObservationModel& model, const std::string& path,
+                                           const ActivePomdpOptions& options) {
+  VANTAGE_ASSIGN_OR_RETURN(PomdpModel pomdp, BuildActivePomdp(model, options));
+  auto read = ReadPolicyFile(path, pomdp.num_states);
+  if (!read.ok()) return Status(read.status().code(), "policy '" + path + "': " + read.status().message());
+  const Status fits = CheckPolicyFits(*read, pomdp);
+  if (!fits.ok())
+    return InvalidArgument("policy '" + path + "' does not fit the model of " +
+                           std::to_string(model.hypotheses().size()) + " hypotheses x " +
+                           std::to_string(model.views().size()) + " viewpoints: " + fits.message());
   ActivePomdpPolicy out;
-  out.policy = std::move(p);
-  out.num_views = X;
-  out.num_hypotheses = M;
+  out.policy = std::move(read).value();
+  out.num_views = model.views().size();
+  out.num_hypotheses = model.hypotheses().size();
   return out;
 }
 

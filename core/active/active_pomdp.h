@@ -60,15 +60,24 @@ struct ActivePomdpPolicy {
   double upper_bound = 0;
   std::vector<PomdpBoundsSample> history;
   double solve_seconds = 0;
+  std::int64_t solve_backups = 0;
+  PomdpSolveStop stop = PomdpSolveStop::kBackupBudget;
+  bool reproducible() const { return stop != PomdpSolveStop::kWallTimeCap; }
 };
+
+// The solver's budget in backups by default: about 20 s on one core of the
+// 2-core reference machine for the Table 5.1 model (docs/BENCHMARKS.md).
+inline constexpr std::int64_t kDefaultActiveSolveBackups = 12000;
 
 // Everything that decides a non-myopic policy besides the observation model,
 // from a server's flags (or a bench's) to the solver in one piece; a policy
-// cache keys on these fields.
+// cache keys on these fields. Wall-time caps and memory bounds are
+// PomdpSolveLimits: they do not decide a policy (one they cut short is not
+// reproducible and is not cached).
 struct ActivePlanningOptions {
   PlanningViewOptions views;         // the 42 planning viewpoints of sec. 5.7.1
   ActivePomdpOptions pomdp;
-  double solve_seconds = 20;         // wall-clock budget of a solve
+  std::int64_t solve_backups = kDefaultActiveSolveBackups;  // the solver's budget (PomdpSolverOptions::max_backups)
   std::uint64_t solve_seed = 0;
   Status Validate() const;
 };
@@ -78,21 +87,33 @@ template <class Io, class S>
 void VisitFields(Io& io, S& o) {
   io(o.views);
   io(o.pomdp);
-  io(o.solve_seconds);
+  io(o.solve_backups);
   io(o.solve_seed);
 }
 VANTAGE_FIELDS_COUNTED(ActivePlanningOptions, 72);
 
-// Builds and solves the POMDP (anytime: `seconds` of wall clock at most).
+// Builds and solves the POMDP with a budget of `backups` (the same inputs
+// give the same policy), cut short by `limits` if they bind.
 Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options,
-                                           double seconds, std::uint64_t seed = 0);
+                                           std::int64_t backups, std::uint64_t seed = 0,
+                                           const PomdpSolveLimits& limits = {});
 // The same with the budget and seed of `planning` (its views must be the model's).
-Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePlanningOptions& planning);
+Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePlanningOptions& planning,
+                                           const PomdpSolveLimits& limits = {});
+
+// OK if `policy` can drive `pomdp`: every vector as long as the state count
+// and every action in range; INVALID_ARGUMENT naming the first mismatch
+// (vector index, its length or action, and the model's counts) otherwise.
+Status CheckPolicyFits(const PomdpPolicy& policy, const PomdpModel& pomdp);
 
 // Policies beside the database: APPL .policy XML of the alpha vectors.
 Status SaveActivePolicy(const ActivePomdpPolicy& policy, const std::string& path);
-// INVALID_ARGUMENT when the file's vectors do not fit the model's state count.
-Result<ActivePomdpPolicy> LoadActivePolicy(const ObservationModel& model, const std::string& path);
+// A .policy file (this solver's or SARSOP's `pomdpsol` output for the
+// exported model) for `model`: NOT_FOUND if unreadable, DATA_LOSS if it does
+// not parse, INVALID_ARGUMENT naming the mismatch when its vector length or
+// actions do not fit the model built with `options`.
+Result<ActivePomdpPolicy> LoadActivePolicy(const ObservationModel& model, const std::string& path,
+                                           const ActivePomdpOptions& options = {});
 
 // The POMDP belief of (viewpoint, hypothesis belief).
 PomdpBelief ActiveBelief(int view, const Belief& belief);

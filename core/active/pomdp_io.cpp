@@ -696,9 +696,10 @@ Result<PomdpPolicy> PolicyParser::Parse() {
       const auto len = tag.attributes.find("vectorLength");
       if (len == tag.attributes.end() || !ParseIndex(len->second, &length))
         return Error("<AlphaVector> needs a vectorLength");
-      if (length != num_states_)
-        return Error("vectorLength " + std::to_string(length) + " does not match the model's " +
-                     std::to_string(num_states_) + " states");
+      if (length != num_states_)  // a well-formed policy of another model
+        return InvalidArgument("policy line " + std::to_string(LineAt(pos_)) + ": vectorLength " +
+                               std::to_string(length) + " does not match the model's " + std::to_string(num_states_) +
+                               " states");
       const auto obs = tag.attributes.find("numObsValue");
       if (obs != tag.attributes.end() && obs->second != "1")
         return Error("numObsValue " + obs->second + " is not supported (only plain POMDP policies, 1)");

@@ -68,8 +68,9 @@ Status WritePolicyFile(const PomdpPolicy& policy, const std::string& path,
                        const std::string& model_name = "vantage");
 
 // Parses .policy XML for a model with num_states states. INVALID_ARGUMENT for
-// num_states < 1; DATA_LOSS for malformed XML, a missing <AlphaVector>, a
-// vectorLength other than num_states (the message gives both), numObsValue
+// num_states < 1 or a vectorLength other than num_states (a policy of
+// another model; the message gives both); DATA_LOSS for malformed XML, a
+// missing <AlphaVector>, numObsValue
 // other than 1, a numVectors that does not match the vectors found, a vector
 // with a missing or bad action, the wrong number of values or an entry index
 // out of range.

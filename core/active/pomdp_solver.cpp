@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -16,9 +17,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// The FIB may use at most this share of the time budget; a cut-short FIB is
-// still an upper bound.
-constexpr double kFibBudgetFraction = 0.5;
+// FIB sweeps (at most; it converges long before on discounted models).
+constexpr int kFibMaxSweeps = 100000;
 // Sweeps of α ← R_a + γ T_a α for each blind-policy vector (at most).
 constexpr int kBlindMaxIterations = 1000;
 // Blind-policy and FIB iterations stop when the largest change of a sweep is
@@ -52,6 +52,12 @@ bool SameEntries(const std::vector<SparseEntry>& x, const std::vector<SparseEntr
   for (std::size_t i = 0; i < x.size(); ++i)
     if (x[i].index != y[i].index || x[i].p != y[i].p) return false;
   return true;
+}
+
+std::string MiB(std::size_t bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.0f MiB", static_cast<double>(bytes) / (1 << 20));
+  return text;
 }
 
 bool IndicesInRange(const PomdpBelief& b, int num_states) {
@@ -198,17 +204,41 @@ bool PomdpUpperBound::Update(const PomdpBelief& b, double v) {
 // Options
 
 Status PomdpSolverOptions::Validate() const {
-  if (!(time_budget_s > 0.0) || !std::isfinite(time_budget_s))
-    return InvalidArgument("time_budget_s must be > 0 and finite (got " + std::to_string(time_budget_s) + ")");
+  if (max_backups < 1) return InvalidArgument("max_backups must be >= 1 (got " + std::to_string(max_backups) + ")");
   if (!(target_gap > 0.0) || !std::isfinite(target_gap))
     return InvalidArgument("target_gap must be > 0 and finite (got " + std::to_string(target_gap) + ")");
   if (max_trial_depth < 1)
     return InvalidArgument("max_trial_depth must be >= 1 (got " + std::to_string(max_trial_depth) + ")");
   if (max_alpha_vectors < 1)
     return InvalidArgument("max_alpha_vectors must be >= 1 (got " + std::to_string(max_alpha_vectors) + ")");
+  if (max_belief_points < 1)
+    return InvalidArgument("max_belief_points must be >= 1 (got " + std::to_string(max_belief_points) + ")");
   if (!(trial_gap_fraction > 0.0 && trial_gap_fraction < 1.0))
     return InvalidArgument("trial_gap_fraction must be in (0, 1) (got " + std::to_string(trial_gap_fraction) + ")");
   return Status::Ok();
+}
+
+Status PomdpSolveLimits::Validate() const {
+  if (!(max_seconds >= 0.0) || !std::isfinite(max_seconds))
+    return InvalidArgument("max_seconds must be >= 0 and finite, 0 = no cap (got " + std::to_string(max_seconds) +
+                           ")");
+  return Status::Ok();
+}
+
+const char* PomdpSolveStopName(PomdpSolveStop stop) {
+  switch (stop) {
+    case PomdpSolveStop::kConverged:
+      return "converged";
+    case PomdpSolveStop::kBackupBudget:
+      return "backup budget";
+    case PomdpSolveStop::kAlphaVectorLimit:
+      return "alpha-vector limit";
+    case PomdpSolveStop::kBeliefPointLimit:
+      return "belief-point limit";
+    case PomdpSolveStop::kWallTimeCap:
+      return "wall-time cap";
+  }
+  return "?";
 }
 
 // ---------------------------------------------------------------------------
@@ -243,20 +273,27 @@ struct Expansion {
 
 class Solver {
  public:
-  Solver(const PomdpModel& model, const std::vector<PomdpRoot>& roots, const PomdpSolverOptions& options)
+  Solver(const PomdpModel& model, const std::vector<PomdpRoot>& roots, const PomdpSolverOptions& options,
+         const PomdpSolveLimits& limits)
       : model_(model),
         roots_(roots),
         options_(options),
+        limits_(limits),
         S_(model.num_states),
         A_(model.num_actions),
         gamma_(model.discount),
         engine_(MakeEngine(options.seed)),
         start_(Clock::now()) {}
 
-  PomdpSolution Run();
+  Result<PomdpSolution> Run();
 
  private:
   double Elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+  // True (and remembered) once the wall-time cap has passed.
+  bool WallCapPassed() {
+    if (limits_.max_seconds > 0 && !wall_cap_hit_ && Elapsed() >= limits_.max_seconds) wall_cap_hit_ = true;
+    return wall_cap_hit_;
+  }
   int num_alpha() const { return static_cast<int>(alpha_action_.size()); }
   const Successor* SuccBegin(int a, int s) const { return succ_.data() + succ_offset_[a * S_ + s]; }
   const Successor* SuccEnd(int a, int s) const { return succ_.data() + succ_offset_[a * S_ + s + 1]; }
@@ -264,7 +301,7 @@ class Solver {
   void BuildSuccessors();
   double ValueScale() const;
   void InitLowerBound();
-  void InitUpperBound(PomdpSolution* out);
+  Status InitUpperBound(PomdpSolution* out);
 
   // max_k α_k·b over (possibly unnormalised) entries; *argmax gets k.
   double LowerValue(const SparseEntry* b, std::size_t n, int* argmax);
@@ -291,6 +328,8 @@ class Solver {
   const PomdpModel& model_;
   const std::vector<PomdpRoot>& roots_;
   const PomdpSolverOptions& options_;
+  const PomdpSolveLimits& limits_;
+  bool wall_cap_hit_ = false;
   const int S_, A_;
   const double gamma_;
   RandomEngine engine_;
@@ -386,7 +425,7 @@ void Solver::InitLowerBound() {
   }
 }
 
-void Solver::InitUpperBound(PomdpSolution* out) {
+Status Solver::InitUpperBound(PomdpSolution* out) {
   double max_reward = -kInf;
   for (const auto& row : model_.reward)
     for (double r : row) max_reward = std::max(max_reward, r);
@@ -409,8 +448,7 @@ void Solver::InitUpperBound(PomdpSolution* out) {
   }
   std::vector<double> acc(A_);
   const double tolerance = kIterationTolerance * ValueScale();
-  const double deadline = kFibBudgetFraction * options_.time_budget_s;
-  for (;;) {
+  while (out->fib_iterations < kFibMaxSweeps) {
     double change = 0.0;
     for (int s = 0; s < S_; ++s)
       for (int a = 0; a < A_ && !absorbing[s]; ++a) {
@@ -437,12 +475,14 @@ void Solver::InitUpperBound(PomdpSolution* out) {
       out->fib_converged = true;
       break;
     }
-    if (Elapsed() >= deadline) break;
+    if (limits_.stop) VANTAGE_RETURN_IF_ERROR(limits_.stop());
+    if (WallCapPassed()) break;
   }
   std::vector<std::vector<double>> fib_q(S_, std::vector<double>(A_));
   for (int s = 0; s < S_; ++s)
     for (int a = 0; a < A_; ++a) fib_q[s][a] = q[static_cast<std::size_t>(s) * A_ + a];
   upper_ = PomdpUpperBound(std::move(fib_q));
+  return Status::Ok();
 }
 
 double Solver::LowerValue(const SparseEntry* b, std::size_t n, int* argmax) {
@@ -667,9 +707,7 @@ void Solver::Trial(const PomdpBelief& root, double epsilon) {
   std::vector<double> child_excess;
   for (int t = 0;; ++t) {
     const double gap = upper_.Value(b) - LowerValue(b);
-    if (gap <= epsilon * std::pow(gamma_, -t) || t >= options_.max_trial_depth ||
-        Elapsed() >= options_.time_budget_s)
-      break;
+    if (gap <= epsilon * std::pow(gamma_, -t) || t >= options_.max_trial_depth || WallCapPassed()) break;
     if (static_cast<int>(path_expansions_.size()) <= t) path_expansions_.resize(t + 1);
     Expansion& e = path_expansions_[t];
     Expand(b, &e);
@@ -702,19 +740,19 @@ void Solver::Trial(const PomdpBelief& root, double epsilon) {
   }
 }
 
-PomdpSolution Solver::Run() {
+Result<PomdpSolution> Solver::Run() {
   PomdpSolution out;
   BuildSuccessors();
   chosen_alpha_.assign(model_.num_observations, -1);
   InitLowerBound();
-  InitUpperBound(&out);
+  VANTAGE_RETURN_IF_ERROR(InitUpperBound(&out));
 
   double total_weight = 0.0;
   for (const PomdpRoot& r : roots_) total_weight += r.weight;
   std::vector<double> lower, upper;
   auto sample = [&](bool always) {
     RootBounds(&lower, &upper);
-    PomdpBoundsSample s{Elapsed(), 0.0, 0.0};
+    PomdpBoundsSample s{Elapsed(), num_backups_, 0.0, 0.0};
     for (std::size_t r = 0; r < roots_.size(); ++r) {
       s.lower += roots_[r].weight * lower[r] / total_weight;
       s.upper += roots_[r].weight * upper[r] / total_weight;
@@ -736,24 +774,39 @@ PomdpSolution Solver::Run() {
         root = static_cast<int>(r);
       }
     }
+    // The order decides the reported stop when several hold at once; only
+    // the wall-time cap is checked last, so that a budget met exactly as the
+    // cap passes still counts as reproducible.
     if (root < 0) {
       out.stop = PomdpSolveStop::kConverged;
       break;
     }
-    if (Elapsed() >= options_.time_budget_s) {
-      out.stop = PomdpSolveStop::kTimeBudget;
+    if (num_backups_ >= options_.max_backups) {
+      out.stop = PomdpSolveStop::kBackupBudget;
       break;
     }
     if (alpha_limit_reached_) {
       out.stop = PomdpSolveStop::kAlphaVectorLimit;
       break;
     }
+    if (upper_.num_points() >= options_.max_belief_points) {
+      out.stop = PomdpSolveStop::kBeliefPointLimit;
+      break;
+    }
+    if (WallCapPassed()) {
+      out.stop = PomdpSolveStop::kWallTimeCap;
+      break;
+    }
+    if (limits_.stop) VANTAGE_RETURN_IF_ERROR(limits_.stop());
     const double gap = upper[root] - lower[root];
     Trial(roots_[root].belief, std::max(options_.target_gap, options_.trial_gap_fraction * gap));
     ++out.num_trials;
     if (num_alpha() >= next_prune_size_) Prune();
     sample(false);
   }
+  // A trial cut short by the cap, or a FIB cut short by it, makes the result
+  // depend on the machine even if another stop came first.
+  if (wall_cap_hit_) out.stop = PomdpSolveStop::kWallTimeCap;
   sample(true);
 
   out.lower = out.history.back().lower;
@@ -778,8 +831,29 @@ PomdpSolution Solver::Run() {
 
 }  // namespace
 
+std::size_t EstimatePomdpSolveBytes(const PomdpModel& model, const std::vector<PomdpRoot>& roots,
+                                    const PomdpSolverOptions& options) {
+  const std::size_t S = static_cast<std::size_t>(model.num_states), A = static_cast<std::size_t>(model.num_actions);
+  // Successor triples: Σ_{a,s,s'} |O(a,s')| over the transitions.
+  std::size_t triples = 0;
+  for (std::size_t a = 0; a < A; ++a)
+    for (std::size_t s = 0; s < S; ++s)
+      for (const SparseEntry& t : model.transition[a][s]) triples += model.observation[a][t.index].size();
+  std::size_t support = 1;
+  for (const PomdpRoot& r : roots) support = std::max(support, r.belief.entries.size());
+  const std::size_t belief_bytes = support * sizeof(SparseEntry) + sizeof(PomdpBelief);
+  const std::size_t alpha = static_cast<std::size_t>(options.max_alpha_vectors);
+  // Vectors, witnesses and successor lists, times 2 for vector growth.
+  const std::size_t per_alpha = 2 * (S * sizeof(double) + belief_bytes + 4 * sizeof(int) + sizeof(std::vector<int>));
+  // Points: the belief, its value, the index entries and the hash map node.
+  const std::size_t per_point = 2 * (belief_bytes + 64);
+  return triples * sizeof(Successor) + (A + 1) * sizeof(int) * S +   // successor table and offsets
+         3 * S * A * sizeof(double) +                                   // FIB in place, its copy and the planes
+         alpha * per_alpha + static_cast<std::size_t>(options.max_belief_points) * per_point;
+}
+
 Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const std::vector<PomdpRoot>& roots,
-                                 const PomdpSolverOptions& options) {
+                                 const PomdpSolverOptions& options, const PomdpSolveLimits& limits) {
   VANTAGE_RETURN_IF_ERROR(model.Validate());
   VANTAGE_RETURN_IF_ERROR(options.Validate());
   if (roots.empty()) return InvalidArgument("SolvePomdp needs at least one root belief");
@@ -790,13 +864,23 @@ Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const std::vector<Pomd
       return InvalidArgument("root " + std::to_string(r) + " has weight " + std::to_string(roots[r].weight) +
                              ", must be > 0 and finite");
   }
-  Solver solver(model, roots, options);
+  VANTAGE_RETURN_IF_ERROR(limits.Validate());
+  if (limits.max_memory_bytes > 0) {
+    const std::size_t need = EstimatePomdpSolveBytes(model, roots, options);
+    if (need > limits.max_memory_bytes)
+      return ResourceExhausted("the POMDP solve would need up to " + MiB(need) + " (" + std::to_string(model.num_states) +
+                               " states, " + std::to_string(model.num_actions) + " actions, up to " +
+                               std::to_string(options.max_alpha_vectors) + " alpha vectors), over its bound of " +
+                               MiB(limits.max_memory_bytes));
+  }
+  Solver solver(model, roots, options, limits);
   return solver.Run();
 }
 
-Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const PomdpSolverOptions& options) {
+Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const PomdpSolverOptions& options,
+                                 const PomdpSolveLimits& limits) {
   VANTAGE_RETURN_IF_ERROR(model.Validate());
-  return SolvePomdp(model, {PomdpRoot{PomdpBelief::FromDense(model.initial_belief), 1.0}}, options);
+  return SolvePomdp(model, {PomdpRoot{PomdpBelief::FromDense(model.initial_belief), 1.0}}, options, limits);
 }
 
 }  // namespace vantage

@@ -23,7 +23,7 @@
 // Upper bound V̄. Corner values from the Fast Informed Bound (Hauskrecht 2000):
 //   Q(s,a) = R(a,s) + γ Σ_z max_a' Σ_s' T(s,a,s') O(a,s',z) Q(s',a'),
 // iterated in place from the constant max R/(1−γ) (every iterate is an upper
-// bound, so a sweep cut short by half the time budget is still one), with
+// bound, so a sweep cut short by the wall-time cap is still one), with
 // absorbing states (s → s under every action) set exactly:
 // Q(s,a) = R(a,s) + γ max_a' R(a',s)/(1−γ). C(s) = max_a Q(s,a). PomdpBelief points (b_i, v_i) are interpolated by
 // the sawtooth rule (Hauskrecht 2000; HSVI):
@@ -130,14 +130,31 @@ class PomdpUpperBound {
   std::unordered_multimap<std::uint64_t, int> by_hash_;
 };
 
+// What decides the result. A solve with the same model, roots, options and
+// seed gives the same policy bytes on any machine load: the budget counts
+// backups, not seconds.
 struct PomdpSolverOptions {
-  double time_budget_s = 10.0;   // wall-clock seconds for the whole solve (> 0), FIB included
+  // The budget: the solve stops after the trial in which the number of
+  // backups reaches this (≥ 1). One backup is both bounds at one belief.
+  std::int64_t max_backups = 100000;
   double target_gap = 1e-3;      // stop when every root has V̄ − V̲ ≤ this (absolute, value units; > 0)
   int max_trial_depth = 100;     // steps per trial (≥ 1)
   std::uint64_t seed = 0;        // breaks ties between equally good actions/observations in trials
   int max_alpha_vectors = 20000; // stop (after pruning) when the lower bound reaches this many vectors (≥ 1)
+  int max_belief_points = 200000;  // stop when the upper bound holds this many points (≥ 1)
   // Trial precision ε = max(target_gap, trial_gap_fraction · root gap), in (0, 1].
   double trial_gap_fraction = 0.5;
+  Status Validate() const;
+};
+
+// What may cut a solve short without deciding its result: a wall-clock cap
+// (a solve it stops is reported as kWallTimeCap and is not reproducible), a
+// memory bound checked before solving, and a stop check (a client gone, a
+// deadline passed).
+struct PomdpSolveLimits {
+  double max_seconds = 0;              // wall-clock cap for the whole solve; 0 = none
+  std::size_t max_memory_bytes = 0;    // RESOURCE_EXHAUSTED before solving above EstimatePomdpSolveBytes; 0 = none
+  StopCheck stop;                      // polled between trials and FIB sweeps; a non-OK status ends the solve with it
   Status Validate() const;
 };
 
@@ -150,15 +167,20 @@ struct PomdpRoot {
 // Weighted-mean root bounds at one moment of the solve.
 struct PomdpBoundsSample {
   double elapsed_s = 0.0;
+  std::int64_t backups = 0;  // backups done by then (the deterministic clock)
   double lower = 0.0;
   double upper = 0.0;
 };
 
 enum class PomdpSolveStop {
   kConverged,         // every root's gap ≤ target_gap
-  kTimeBudget,        // time_budget_s elapsed
+  kBackupBudget,      // max_backups reached
   kAlphaVectorLimit,  // max_alpha_vectors reached even after pruning
+  kBeliefPointLimit,  // max_belief_points reached
+  kWallTimeCap,       // PomdpSolveLimits::max_seconds elapsed: the only stop that depends on the machine
 };
+// "converged", "backup budget", ...
+const char* PomdpSolveStopName(PomdpSolveStop stop);
 
 struct PomdpSolution {
   PomdpPolicy policy;            // the lower bound's alpha vectors
@@ -169,24 +191,36 @@ struct PomdpSolution {
   // (elapsed, lower, upper) after initialisation, after every trial that
   // changed a bound, and at the end. lower never decreases, upper never increases.
   std::vector<PomdpBoundsSample> history;
-  PomdpSolveStop stop = PomdpSolveStop::kTimeBudget;
+  PomdpSolveStop stop = PomdpSolveStop::kBackupBudget;
   double elapsed_s = 0.0;
   std::int64_t num_trials = 0;
   std::int64_t num_backups = 0;  // beliefs at which both bounds were backed up
   int num_alpha_vectors = 0;
   int num_belief_points = 0;     // upper-bound points
   int fib_iterations = 0;        // FIB sweeps done
-  bool fib_converged = false;    // false if the FIB was cut short by the time budget (still an upper bound)
+  bool fib_converged = false;    // false if the FIB was cut short by the wall-time cap (still an upper bound)
+  // True unless the wall-time cap stopped the solve: then the same inputs
+  // give the same policy on any machine.
+  bool reproducible() const { return stop != PomdpSolveStop::kWallTimeCap; }
 
   double UpperValue(const PomdpBelief& b) const { return upper_bound.Value(b); }
 };
 
+// An upper estimate of the solver's peak memory for this model under these
+// caps: the successor table, the FIB, max_alpha_vectors vectors with their
+// witnesses and max_belief_points points (at their roots' support sizes).
+std::size_t EstimatePomdpSolveBytes(const PomdpModel& model, const std::vector<PomdpRoot>& roots,
+                                    const PomdpSolverOptions& options);
+
 // Solves from several roots. INVALID_ARGUMENT for an invalid model, invalid
-// options, no roots, a root belief that fails CheckBelief or a weight ≤ 0 or
-// not finite.
+// options or limits, no roots, a root belief that fails CheckBelief or a
+// weight ≤ 0 or not finite; RESOURCE_EXHAUSTED (naming the estimate and the
+// bound) before solving when the estimate exceeds limits.max_memory_bytes;
+// the stop check's status when it ends the solve.
 Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const std::vector<PomdpRoot>& roots,
-                                 const PomdpSolverOptions& options);
+                                 const PomdpSolverOptions& options, const PomdpSolveLimits& limits = {});
 // Solves from the model's initial belief.
-Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const PomdpSolverOptions& options);
+Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const PomdpSolverOptions& options,
+                                 const PomdpSolveLimits& limits = {});
 
 }  // namespace vantage

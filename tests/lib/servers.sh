@@ -45,6 +45,6 @@ start_small_world() {
   local world=(--models "$OUT/models" --viewpoints 16 --cache-dir "$OUT/cache" --threads 2)
   start recognition "$RECOGNITION" "${world[@]}"
   REC="$ADDR"
-  start session "$SESSION" "${world[@]}" --recognition "$REC" --obs-views 16 --obs-samples 2 --pomdp-seconds 2
+  start session "$SESSION" "${world[@]}" --recognition "$REC" --obs-views 16 --obs-samples 2 --pomdp-backups 1500
   SES="$ADDR"
 }

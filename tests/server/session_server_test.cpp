@@ -200,7 +200,7 @@ class SessionServers : public ::testing::Test {
                                   "--cache-dir",     cache_dir_,
                                   "--obs-views",     "16",
                                   "--obs-samples",   "2",
-                                  "--pomdp-seconds", "2",
+                                  "--pomdp-backups", "1500",
                                   "--threads",       "2"};
     a.insert(a.end(), extra.begin(), extra.end());
     if (std::find(a.begin(), a.end(), "--session-store") == a.end())
@@ -382,7 +382,7 @@ TEST_F(SessionServers, UnknownSessionsAreNotFound) {
 }
 
 TEST_F(SessionServers, NextBestViewBeforeAnyObservationIsAFailedPrecondition) {
-  // The first NON_MYOPIC session: its policy is solved now (--pomdp-seconds 2) and cached.
+  // The first NON_MYOPIC session: its policy is solved now (--pomdp-backups 1500) and cached.
   v1::CreateSessionResponse created;
   ASSERT_TRUE(client_->CreateSession(ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC), &created, seconds(120)).ok());
   EXPECT_EQ(created.solve().source(), "solved");
@@ -1167,6 +1167,101 @@ TEST_F(SessionServers, BadInteractiveRequestsNameTheFieldAndChangeNothing) {
   } else {
     EXPECT_EQ(st.error_code(), C::DEADLINE_EXCEEDED) << Describe(st);
   }
+}
+
+// The cached policy files of the handlebottle × 6 yaws model (42 · 7 + 1 states).
+std::vector<std::filesystem::path> CachedPolicies(const std::string& dir, const std::string& vector_length = "") {
+  std::vector<std::filesystem::path> out;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() != ".policy") continue;
+    std::ifstream f(e.path());
+    const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    if (vector_length.empty() || text.find("vectorLength=\"" + vector_length + "\"") != std::string::npos)
+      out.push_back(e.path());
+  }
+  return out;
+}
+
+TEST_F(SessionServers, APolicyFileFromAnotherSolverIsCheckedAndUsed) {
+  ASSERT_TRUE(client_->WaitForServing(seconds(300)).ok()) << session_->log();
+  // Without --policy-dir a session may not name one.
+  v1::CreateSessionRequest named = ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC);
+  named.set_pomdp_policy("good.policy");
+  v1::CreateSessionResponse created;
+  grpc::Status st = client_->CreateSession(named, &created, seconds(30));
+  EXPECT_EQ(st.error_code(), C::FAILED_PRECONDITION) << Describe(st);
+  EXPECT_NE(st.error_message().find("--policy-dir"), std::string::npos) << st.error_message();
+
+  // A policy of this model (the server's own solve, as SARSOP would write it) and a wrong one.
+  ASSERT_TRUE(client_->CreateSession(ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC), &created, seconds(120)).ok());
+  const auto own = CachedPolicies(cache_dir_, "295");
+  ASSERT_FALSE(own.empty()) << "no cached 295-state policy in " << cache_dir_;
+  const std::string dir = TheWorld().dir + "/policies";
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(own.front(), dir + "/good.policy", std::filesystem::copy_options::overwrite_existing);
+  {
+    std::ofstream f(dir + "/short.policy");
+    f << "<Policy><AlphaVector vectorLength=\"3\" numObsValue=\"1\" numVectors=\"1\">"
+         "<Vector action=\"0\" obsValue=\"0\">0 0 0</Vector></AlphaVector></Policy>";
+  }
+  ServerProcess server(Env("VANTAGE_SESSION_SERVER"), SessionArgs({"--policy-dir", dir}, "supplied"), TheWorld().dir,
+                       "supplied");
+  auto c = SessionClient::Connect(server.address());
+  ASSERT_TRUE(c->WaitForServing(seconds(120)).ok()) << server.log();
+  struct Case {
+    std::string file;
+    v1::ViewPolicy policy;
+    grpc::StatusCode code;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {"short.policy", v1::VIEW_POLICY_NON_MYOPIC, C::INVALID_ARGUMENT, "vectorLength 3 does not match the model's 295"},
+      {"../good.policy", v1::VIEW_POLICY_NON_MYOPIC, C::INVALID_ARGUMENT, "plain file name"},
+      {"missing.policy", v1::VIEW_POLICY_NON_MYOPIC, C::NOT_FOUND, "missing.policy"},
+      {"good.policy", v1::VIEW_POLICY_GREEDY_MI, C::INVALID_ARGUMENT, "pomdp_policy is for VIEW_POLICY_NON_MYOPIC"},
+  };
+  for (const Case& k : cases) {
+    v1::CreateSessionRequest r = ActiveRequest(k.policy);
+    r.set_pomdp_policy(k.file);
+    st = c->CreateSession(r, &created, seconds(30));
+    EXPECT_EQ(st.error_code(), k.code) << k.file << ": " << Describe(st);
+    EXPECT_NE(st.error_message().find(k.says), std::string::npos) << k.file << ": " << st.error_message();
+  }
+  // The good one drives an episode step.
+  v1::CreateSessionRequest r = ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC);
+  r.set_pomdp_policy("good.policy");
+  st = c->CreateSession(r, &created, seconds(30));
+  ASSERT_TRUE(st.ok()) << Describe(st) << "\n" << server.log();
+  EXPECT_EQ(created.solve().source(), "supplied");
+  v1::ObserveResponse observed;
+  ASSERT_TRUE(c->Observe(Observation(created.session_id(), TheWorld().X_WC0, 1), &observed, seconds(60)).ok());
+  v1::NextBestViewResponse next;
+  st = c->NextBestView(created.session_id(), &next, seconds(10));
+  EXPECT_TRUE(st.ok()) << Describe(st);
+}
+
+TEST_F(SessionServers, ASolveWhoseClientGaveUpStopsAndIsNotCached) {
+  // A budget no solve meets in seconds and no wall-time cap: only the client's deadline can stop it.
+  std::vector<std::string> args = SessionArgs({"--pomdp-max-seconds", "0"}, "gave-up");
+  const auto budget = std::find(args.begin(), args.end(), "--pomdp-backups");
+  ASSERT_NE(budget, args.end());
+  *std::next(budget) = "1000000000";
+  ServerProcess server(Env("VANTAGE_SESSION_SERVER"), args, TheWorld().dir, "gave-up");
+  auto c = SessionClient::Connect(server.address());
+  ASSERT_TRUE(c->WaitForServing(seconds(120)).ok()) << server.log();
+  const std::size_t cached_before = CachedPolicies(cache_dir_).size();
+  v1::CreateSessionResponse created;
+  const grpc::Status st = c->CreateSession(ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC), &created, seconds(3));
+  EXPECT_EQ(st.error_code(), C::DEADLINE_EXCEEDED) << Describe(st);
+  // The server notices at its next trial and says so.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (server.log().find("while the NON_MYOPIC policy was solved") == std::string::npos &&
+         std::chrono::steady_clock::now() - t0 < seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_NE(server.log().find("while the NON_MYOPIC policy was solved"), std::string::npos) << server.log();
+  EXPECT_EQ(CachedPolicies(cache_dir_).size(), cached_before);
+  // And it serves on.
+  EXPECT_TRUE(c->CreateSession(ActiveRequest(v1::VIEW_POLICY_GREEDY_MI), &created, seconds(30)).ok());
 }
 
 TEST_F(SessionServers, StopsOnSigterm) {

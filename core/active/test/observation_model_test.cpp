@@ -258,7 +258,7 @@ TEST(ActivePomdp, ExportParsesBackToTheSameModel) {
 
 TEST(ActivePomdp, NonMyopicPolicyNeverRevisitsAndBeatsStaticOnItsOwnModel) {
   const ObservationModel model = Model();
-  auto solved = SolveActivePomdp(model, ActivePomdpOptions{}, 5.0, 1);
+  auto solved = SolveActivePomdp(model, ActivePomdpOptions{}, 3000, 1);
   ASSERT_TRUE(solved.ok()) << solved.status().ToString();
   EXPECT_LE(solved->lower_bound, solved->upper_bound + 1e-9);
   // Certain of a hypothesis, the policy decides it at once (value 0).
@@ -298,7 +298,50 @@ TEST(ActivePomdp, NonMyopicPolicyNeverRevisitsAndBeatsStaticOnItsOwnModel) {
   const Belief b = UniformBelief(model.hypotheses().size());
   for (int x = 0; x < model.views().size(); ++x)
     EXPECT_EQ(loaded->policy.BestAction(ActiveBelief(x, b)), solved->policy.BestAction(ActiveBelief(x, b)));
+  // Run as a session's policy, the loaded copy walks the same episodes.
+  const auto loaded_nvp = MakeNonMyopicPolicy(model, *loaded);
+  for (int truth = 0; truth < model.hypotheses().size(); ++truth) {
+    RandomEngine a = MakeEngine(7 + truth), c = MakeEngine(7 + truth);
+    auto e1 = RunEpisode(model, *nvp, 3, SampleFrom(model, truth, a), truth, a);
+    auto e2 = RunEpisode(model, *loaded_nvp, 3, SampleFrom(model, truth, c), truth, c);
+    ASSERT_TRUE(e1.ok() && e2.ok());
+    ASSERT_EQ(e1->steps.size(), e2->steps.size()) << "truth " << truth;
+    for (std::size_t i = 0; i < e1->steps.size(); ++i) EXPECT_EQ(e1->steps[i].view, e2->steps[i].view);
+    EXPECT_EQ(e1->decision, e2->decision);
+  }
   std::filesystem::remove(path);
+}
+
+TEST(ActivePomdp, APolicyOfAnotherModelIsRejectedNamingTheMismatch) {
+  const ObservationModel model = Model();
+  auto pomdp = BuildActivePomdp(model);
+  ASSERT_TRUE(pomdp.ok());
+  const std::string dir = std::filesystem::temp_directory_path() / ("vantage_fit_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  // A vector one state short (a model with one hypothesis fewer, say).
+  PomdpPolicy short_vectors;
+  short_vectors.num_states = pomdp->num_states - 1;
+  short_vectors.alpha_vectors = {{0, std::vector<double>(pomdp->num_states - 1, 0.0)}};
+  ASSERT_TRUE(WritePolicyFile(short_vectors, dir + "/short.policy").ok());
+  auto r = LoadActivePolicy(model, dir + "/short.policy");
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("vectorLength " + std::to_string(pomdp->num_states - 1)), std::string::npos)
+      << r.status().message();
+  EXPECT_NE(r.status().message().find(std::to_string(pomdp->num_states) + " states"), std::string::npos);
+  // The right length, an action past the model's.
+  PomdpPolicy bad_action;
+  bad_action.num_states = pomdp->num_states;
+  bad_action.alpha_vectors = {{0, std::vector<double>(pomdp->num_states, 0.0)},
+                              {pomdp->num_actions, std::vector<double>(pomdp->num_states, 0.0)}};
+  ASSERT_TRUE(WritePolicyFile(bad_action, dir + "/action.policy").ok());
+  r = LoadActivePolicy(model, dir + "/action.policy");
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("vector 1 has action " + std::to_string(pomdp->num_actions)), std::string::npos)
+      << r.status().message();
+  EXPECT_NE(r.status().message().find(std::to_string(pomdp->num_actions) + " actions"), std::string::npos);
+  EXPECT_EQ(LoadActivePolicy(model, dir + "/missing.policy").status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(CheckPolicyFits(PomdpPolicy{}, *pomdp).code(), StatusCode::kInvalidArgument);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ActiveSession, TracksObjectsAndDecidesThroughTheLoop) {

@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/common/random.h"
@@ -461,7 +463,6 @@ TEST(PomdpSolver, TigerBoundsBracketTheExactValue) {
   EXPECT_NEAR(v_star, 19.37, 0.01);  // the value usually reported for tiger.95
 
   PomdpSolverOptions options;
-  options.time_budget_s = 5.0;
   options.target_gap = 0.01;
   auto sol = SolvePomdp(m, options);
   ASSERT_TRUE(sol.ok()) << sol.status().ToString();
@@ -495,7 +496,6 @@ TEST(PomdpSolver, TigerBoundsBracketTheExactValue) {
 TEST(PomdpSolver, SensingModelMatchesTheHandValue) {
   const PomdpModel m = SensingModel();
   PomdpSolverOptions options;
-  options.time_budget_s = 5.0;
   options.target_gap = 1e-6;
   auto sol = SolvePomdp(m, options);
   ASSERT_TRUE(sol.ok()) << sol.status().ToString();
@@ -517,7 +517,6 @@ TEST(PomdpSolver, TerminalModelWithSeveralWeightedRoots) {
   const PomdpModel m = ViewpointModel();
   const std::vector<PomdpRoot> roots = {{PomdpBelief{{{0, 0.5}, {1, 0.5}}}, 1.0}, {PomdpBelief{{{0, 0.9}, {1, 0.1}}}, 3.0}};
   PomdpSolverOptions options;
-  options.time_budget_s = 5.0;
   options.target_gap = 1e-6;
   auto sol = SolvePomdp(m, roots, options);
   ASSERT_TRUE(sol.ok()) << sol.status().ToString();
@@ -540,7 +539,7 @@ TEST(PomdpSolver, TerminalModelWithSeveralWeightedRoots) {
 TEST(PomdpSolver, AllowedMaskIsRespected) {
   const PomdpModel m = ViewpointModel();
   PomdpSolverOptions options;
-  options.time_budget_s = 2.0;
+  options.max_backups = 1000;
   auto sol = SolvePomdp(m, {{PomdpBelief{{{0, 0.5}, {1, 0.5}}}, 1.0}}, options);
   ASSERT_TRUE(sol.ok());
   RandomEngine rng = MakeEngine(4);
@@ -581,7 +580,7 @@ TEST(PomdpSolver, ActiveRecognitionSizedModelKeepsValidBounds) {
     roots.push_back({b, 1.0});
   }
   PomdpSolverOptions options;
-  options.time_budget_s = 2.0;
+  options.max_backups = 1000;
   auto sol = SolvePomdp(m, roots, options);
   ASSERT_TRUE(sol.ok()) << sol.status().ToString();
   EXPECT_GT(sol->num_backups, 0);
@@ -641,7 +640,6 @@ TEST(PomdpSolver, ActiveRecognitionSizedModelKeepsValidBounds) {
 
 TEST(PomdpSolver, AlphaVectorLimitStopsTheSolve) {
   PomdpSolverOptions options;
-  options.time_budget_s = 5.0;
   options.target_gap = 1e-9;
   options.max_alpha_vectors = 4;
   auto sol = SolvePomdp(Tiger(), options);
@@ -651,11 +649,126 @@ TEST(PomdpSolver, AlphaVectorLimitStopsTheSolve) {
   EXPECT_LE(sol->lower, sol->upper + kBoundSlack);
 }
 
+// Budgets, caps and bounds.
+
+std::vector<PomdpRoot> ThreeViewRoots() {
+  std::vector<PomdpRoot> roots;
+  for (int v : {0, 10, 20}) {
+    PomdpBelief b;
+    for (int h = 0; h < 7; ++h) b.entries.push_back({v * 7 + h, 1.0 / 7});
+    roots.push_back({b, 1.0});
+  }
+  return roots;
+}
+
+TEST(PomdpSolver, TheSameBudgetGivesTheSamePolicyBytesOnABusyMachine) {
+  const PomdpModel m = ActiveRecognitionLikeModel(11);
+  const auto roots = ThreeViewRoots();
+  PomdpSolverOptions options;
+  options.max_backups = 400;
+  options.seed = 5;
+  auto idle = SolvePomdp(m, roots, options);
+  ASSERT_TRUE(idle.ok()) << idle.status().ToString();
+  EXPECT_EQ(idle->stop, PomdpSolveStop::kBackupBudget);
+  EXPECT_TRUE(idle->reproducible());
+  EXPECT_GE(idle->num_backups, 400);
+  EXPECT_LE(idle->num_backups, 400 + options.max_trial_depth);  // stops after the trial that reached it
+  // Again beside threads that keep both cores busy.
+  std::atomic<bool> done{false};
+  std::vector<std::thread> busy;
+  for (int i = 0; i < 2; ++i)
+    busy.emplace_back([&done] {
+      volatile double x = 1;
+      while (!done) x = x * 1.0000001 + 1e-9;
+    });
+  auto loaded = SolvePomdp(m, roots, options);
+  done = true;
+  for (auto& t : busy) t.join();
+  ASSERT_TRUE(loaded.ok());
+  EXPECT_EQ(loaded->num_backups, idle->num_backups);
+  EXPECT_EQ(*FormatPolicy(loaded->policy), *FormatPolicy(idle->policy));
+  EXPECT_EQ(loaded->lower, idle->lower);
+  EXPECT_EQ(loaded->upper, idle->upper);
+  // History counts backups, never down.
+  for (std::size_t i = 1; i < idle->history.size(); ++i)
+    EXPECT_GE(idle->history[i].backups, idle->history[i - 1].backups);
+  EXPECT_EQ(idle->history.back().backups, idle->num_backups);
+  // Another seed is another solve (ties broken otherwise), still a valid one.
+  options.seed = 6;
+  auto other = SolvePomdp(m, roots, options);
+  ASSERT_TRUE(other.ok());
+  EXPECT_LE(other->lower, other->upper + kBoundSlack);
+}
+
+TEST(PomdpSolver, TheWallTimeCapStopsASolveAndSaysItIsNotReproducible) {
+  const PomdpModel m = ActiveRecognitionLikeModel(11);
+  PomdpSolverOptions options;
+  options.max_backups = 1'000'000'000;
+  PomdpSolveLimits limits;
+  limits.max_seconds = 0.05;
+  auto sol = SolvePomdp(m, ThreeViewRoots(), options, limits);
+  ASSERT_TRUE(sol.ok()) << sol.status().ToString();
+  EXPECT_EQ(sol->stop, PomdpSolveStop::kWallTimeCap);
+  EXPECT_FALSE(sol->reproducible());
+  EXPECT_STREQ(PomdpSolveStopName(sol->stop), "wall-time cap");
+  EXPECT_LE(sol->lower, sol->upper + kBoundSlack);
+}
+
+TEST(PomdpSolver, AStopCheckEndsTheSolveWithItsStatus) {
+  const PomdpModel m = ActiveRecognitionLikeModel(11);
+  int calls = 0;
+  PomdpSolveLimits limits;
+  limits.stop = [&calls] { return ++calls > 20 ? Cancelled("the client went away") : Status::Ok(); };
+  PomdpSolverOptions options;
+  options.max_backups = 1'000'000'000;
+  auto sol = SolvePomdp(m, ThreeViewRoots(), options, limits);
+  ASSERT_FALSE(sol.ok());
+  EXPECT_EQ(sol.status().code(), StatusCode::kCancelled);
+  EXPECT_EQ(sol.status().message(), "the client went away");
+  EXPECT_EQ(calls, 21);
+}
+
+TEST(PomdpSolver, AModelThatCannotFitIsRefusedBeforeSolving) {
+  const PomdpModel m = ActiveRecognitionLikeModel(11);
+  const auto roots = ThreeViewRoots();
+  PomdpSolverOptions options;
+  const std::size_t need = EstimatePomdpSolveBytes(m, roots, options);
+  // At least the vectors at their cap.
+  EXPECT_GE(need, static_cast<std::size_t>(options.max_alpha_vectors) * m.num_states * sizeof(double));
+  PomdpSolverOptions fewer = options;
+  fewer.max_alpha_vectors = options.max_alpha_vectors / 2;
+  EXPECT_LT(EstimatePomdpSolveBytes(m, roots, fewer), need);
+  PomdpSolveLimits limits;
+  limits.max_memory_bytes = need - 1;
+  auto refused = SolvePomdp(m, roots, options, limits);
+  ASSERT_EQ(refused.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(refused.status().message().find("over its bound of"), std::string::npos) << refused.status().message();
+  EXPECT_NE(refused.status().message().find(std::to_string(m.num_states) + " states"), std::string::npos);
+  limits.max_memory_bytes = need;
+  options.max_backups = 50;
+  EXPECT_TRUE(SolvePomdp(m, roots, options, limits).ok());
+}
+
+TEST(PomdpSolver, TheBeliefPointLimitStopsTheSolve) {
+  PomdpSolverOptions options;
+  options.target_gap = 1e-9;
+  options.max_belief_points = 5;
+  auto sol = SolvePomdp(ActiveRecognitionLikeModel(11), ThreeViewRoots(), options);
+  ASSERT_TRUE(sol.ok());
+  EXPECT_EQ(sol->stop, PomdpSolveStop::kBeliefPointLimit);
+  EXPECT_GE(sol->num_belief_points, 5);
+  EXPECT_TRUE(sol->reproducible());
+}
+
 TEST(PomdpSolver, RejectsBadInput) {
   const PomdpModel m = Tiger();
   PomdpSolverOptions options;
-  options.time_budget_s = 0.0;
-  EXPECT_NE(SolvePomdp(m, options).status().message().find("time_budget_s"), std::string::npos);
+  options.max_backups = 0;
+  EXPECT_NE(SolvePomdp(m, options).status().message().find("max_backups"), std::string::npos);
+  options = PomdpSolverOptions{};
+  PomdpSolveLimits limits;
+  limits.max_seconds = -1;
+  EXPECT_NE(SolvePomdp(m, options, limits).status().message().find("max_seconds"), std::string::npos);
   options = PomdpSolverOptions{};
   options.target_gap = -1.0;
   EXPECT_NE(SolvePomdp(m, options).status().message().find("target_gap"), std::string::npos);
@@ -793,7 +906,6 @@ TEST(PomdpIo, ErrorsNameTheLine) {
 
 TEST(PolicyIo, WriteThenReadGivesTheSameVectors) {
   PomdpSolverOptions options;
-  options.time_budget_s = 1.0;
   options.target_gap = 0.01;
   auto sol = SolvePomdp(Tiger(), options);
   ASSERT_TRUE(sol.ok());
@@ -842,7 +954,7 @@ TEST(PolicyIo, RejectsMalformedPolicies) {
   const std::string head = "<Policy><AlphaVector vectorLength=\"2\" numObsValue=\"1\"";
   auto p = ParsePolicy(head + "><Vector action=\"0\">1 2</Vector></AlphaVector></Policy>", 3);
   ASSERT_FALSE(p.ok());
-  EXPECT_EQ(p.status().code(), StatusCode::kDataLoss);
+  EXPECT_EQ(p.status().code(), StatusCode::kInvalidArgument);
   EXPECT_NE(p.status().message().find("vectorLength 2"), std::string::npos) << p.status().message();
   p = ParsePolicy(head + "><Vector action=\"0\">1 2 3</Vector></AlphaVector></Policy>", 2);
   EXPECT_NE(p.status().message().find("3 values"), std::string::npos) << p.status().message();
