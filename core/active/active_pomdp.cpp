@@ -105,8 +105,44 @@ Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const 
   return SolveActivePomdp(model, planning.pomdp, planning.solve_backups, planning.solve_seed, limits);
 }
 
+ActiveSolveBytes EstimateActiveSolveBytes(const ObservationModel& model, const PomdpSolverOptions& solver) {
+  const std::size_t X = model.views().size(), M = model.hypotheses().size(), Z = model.num_observations();
+  const std::size_t S = X * M + 1, A = X + M;
+  // A std::vector row with one heap block (header + allocator overhead), per (a, s).
+  constexpr std::size_t kRow = sizeof(std::vector<SparseEntry>) + 32;
+  ActiveSolveBytes out;
+  out.model = 2 * A * S * kRow +                    // transition and observation rows
+              A * S * sizeof(SparseEntry) +        // one transition entry each
+              X * M * Z * sizeof(SparseEntry) +    // the observation rows of arrivals
+              A * S * sizeof(double) +             // rewards
+              (S + A + Z) * 48;                    // names
+  PomdpSize size;
+  size.states = S;
+  size.actions = A;
+  size.successor_triples = X * M * X * Z + X * M * M + A;  // moves, decisions, the terminal state
+  size.belief_support = M;
+  out.solver = EstimatePomdpSolveBytes(size, solver);
+  return out;
+}
+
 Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options,
                                            std::int64_t backups, std::uint64_t seed, const PomdpSolveLimits& limits) {
+  PomdpSolverOptions so;
+  so.max_backups = backups;
+  so.seed = seed;
+  so.target_gap = 1e-2;
+  PomdpSolveLimits solver_limits = limits;
+  if (limits.max_memory_bytes > 0) {
+    const ActiveSolveBytes need = EstimateActiveSolveBytes(model, so);
+    if (need.total() > limits.max_memory_bytes)
+      return ResourceExhausted(
+          "the non-myopic POMDP of " + std::to_string(model.hypotheses().size()) + " hypotheses x " +
+          std::to_string(model.views().size()) + " viewpoints (" +
+          std::to_string(model.views().size() * model.hypotheses().size() + 1) + " states) would need up to " +
+          FormatMiB(need.total()) + " to solve (model " + FormatMiB(need.model) + ", solver " +
+          FormatMiB(need.solver) + "), over its bound of " + FormatMiB(limits.max_memory_bytes));
+    solver_limits.max_memory_bytes = limits.max_memory_bytes - need.model;
+  }
   VANTAGE_ASSIGN_OR_RETURN(PomdpModel pomdp, BuildActivePomdp(model, options));
   const int X = model.views().size(), M = model.hypotheses().size(), Z = model.num_observations();
   std::vector<PomdpRoot> roots;
@@ -120,11 +156,7 @@ Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const 
       VANTAGE_ASSIGN_OR_RETURN(Belief post, BayesUpdate(prior, l));
       roots.push_back({ActiveBelief(x, post), pz / X});
     }
-  PomdpSolverOptions so;
-  so.max_backups = backups;
-  so.seed = seed;
-  so.target_gap = 1e-2;
-  VANTAGE_ASSIGN_OR_RETURN(PomdpSolution sol, SolvePomdp(pomdp, roots, so, limits));
+  VANTAGE_ASSIGN_OR_RETURN(PomdpSolution sol, SolvePomdp(pomdp, roots, so, solver_limits));
   ActivePomdpPolicy out;
   out.policy = std::move(sol.policy);
   out.num_views = X;

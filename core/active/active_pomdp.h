@@ -101,6 +101,17 @@ Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const 
 Result<ActivePomdpPolicy> SolveActivePomdp(const ObservationModel& model, const ActivePlanningOptions& planning,
                                            const PomdpSolveLimits& limits = {});
 
+// An upper estimate of a solve's peak memory for this model, without
+// building it: the POMDP's own rows plus EstimatePomdpSolveBytes under the
+// solver's caps. SolveActivePomdp refuses (RESOURCE_EXHAUSTED, naming both
+// parts and the bound) before building anything when it exceeds
+// limits.max_memory_bytes.
+struct ActiveSolveBytes {
+  std::size_t model = 0, solver = 0;
+  std::size_t total() const { return model + solver; }
+};
+ActiveSolveBytes EstimateActiveSolveBytes(const ObservationModel& model, const PomdpSolverOptions& solver = {});
+
 // OK if `policy` can drive `pomdp`: every vector as long as the state count
 // and every action in range; INVALID_ARGUMENT naming the first mismatch
 // (vector index, its length or action, and the model's counts) otherwise.

@@ -54,12 +54,6 @@ bool SameEntries(const std::vector<SparseEntry>& x, const std::vector<SparseEntr
   return true;
 }
 
-std::string MiB(std::size_t bytes) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.0f MiB", static_cast<double>(bytes) / (1 << 20));
-  return text;
-}
-
 bool IndicesInRange(const PomdpBelief& b, int num_states) {
   for (const SparseEntry& e : b.entries)
     if (e.index < 0 || e.index >= num_states) return false;
@@ -831,25 +825,34 @@ Result<PomdpSolution> Solver::Run() {
 
 }  // namespace
 
-std::size_t EstimatePomdpSolveBytes(const PomdpModel& model, const std::vector<PomdpRoot>& roots,
-                                    const PomdpSolverOptions& options) {
-  const std::size_t S = static_cast<std::size_t>(model.num_states), A = static_cast<std::size_t>(model.num_actions);
-  // Successor triples: Σ_{a,s,s'} |O(a,s')| over the transitions.
-  std::size_t triples = 0;
-  for (std::size_t a = 0; a < A; ++a)
-    for (std::size_t s = 0; s < S; ++s)
-      for (const SparseEntry& t : model.transition[a][s]) triples += model.observation[a][t.index].size();
-  std::size_t support = 1;
-  for (const PomdpRoot& r : roots) support = std::max(support, r.belief.entries.size());
-  const std::size_t belief_bytes = support * sizeof(SparseEntry) + sizeof(PomdpBelief);
+PomdpSize MeasurePomdp(const PomdpModel& model, const std::vector<PomdpRoot>& roots) {
+  PomdpSize size;
+  size.states = static_cast<std::size_t>(model.num_states);
+  size.actions = static_cast<std::size_t>(model.num_actions);
+  for (std::size_t a = 0; a < size.actions; ++a)
+    for (std::size_t s = 0; s < size.states; ++s)
+      for (const SparseEntry& t : model.transition[a][s]) size.successor_triples += model.observation[a][t.index].size();
+  for (const PomdpRoot& r : roots) size.belief_support = std::max(size.belief_support, r.belief.entries.size());
+  return size;
+}
+
+std::size_t EstimatePomdpSolveBytes(const PomdpSize& size, const PomdpSolverOptions& options) {
+  const std::size_t S = size.states, A = size.actions;
+  const std::size_t belief_bytes = size.belief_support * sizeof(SparseEntry) + sizeof(PomdpBelief);
   const std::size_t alpha = static_cast<std::size_t>(options.max_alpha_vectors);
   // Vectors, witnesses and successor lists, times 2 for vector growth.
   const std::size_t per_alpha = 2 * (S * sizeof(double) + belief_bytes + 4 * sizeof(int) + sizeof(std::vector<int>));
   // Points: the belief, its value, the index entries and the hash map node.
   const std::size_t per_point = 2 * (belief_bytes + 64);
-  return triples * sizeof(Successor) + (A + 1) * sizeof(int) * S +   // successor table and offsets
-         3 * S * A * sizeof(double) +                                   // FIB in place, its copy and the planes
+  return size.successor_triples * sizeof(Successor) + (A + 1) * sizeof(int) * S +  // successor table and offsets
+         3 * S * A * sizeof(double) +                                               // FIB in place, its copy, the planes
          alpha * per_alpha + static_cast<std::size_t>(options.max_belief_points) * per_point;
+}
+
+std::string FormatMiB(std::size_t bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.0f MiB", static_cast<double>(bytes) / (1 << 20));
+  return text;
 }
 
 Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const std::vector<PomdpRoot>& roots,
@@ -868,10 +871,10 @@ Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const std::vector<Pomd
   if (limits.max_memory_bytes > 0) {
     const std::size_t need = EstimatePomdpSolveBytes(model, roots, options);
     if (need > limits.max_memory_bytes)
-      return ResourceExhausted("the POMDP solve would need up to " + MiB(need) + " (" + std::to_string(model.num_states) +
+      return ResourceExhausted("the POMDP solve would need up to " + FormatMiB(need) + " (" + std::to_string(model.num_states) +
                                " states, " + std::to_string(model.num_actions) + " actions, up to " +
                                std::to_string(options.max_alpha_vectors) + " alpha vectors), over its bound of " +
-                               MiB(limits.max_memory_bytes));
+                               FormatMiB(limits.max_memory_bytes));
   }
   Solver solver(model, roots, options, limits);
   return solver.Run();

@@ -62,6 +62,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -206,11 +207,23 @@ struct PomdpSolution {
   double UpperValue(const PomdpBelief& b) const { return upper_bound.Value(b); }
 };
 
-// An upper estimate of the solver's peak memory for this model under these
-// caps: the successor table, the FIB, max_alpha_vectors vectors with their
-// witnesses and max_belief_points points (at their roots' support sizes).
-std::size_t EstimatePomdpSolveBytes(const PomdpModel& model, const std::vector<PomdpRoot>& roots,
-                                    const PomdpSolverOptions& options);
+// What the solver's memory depends on.
+struct PomdpSize {
+  std::size_t states = 0, actions = 0;
+  std::size_t successor_triples = 0;  // Σ_{a,s,s'∈T(s,a)} |O(a,s')|
+  std::size_t belief_support = 1;     // nonzeros of the largest root belief
+};
+PomdpSize MeasurePomdp(const PomdpModel& model, const std::vector<PomdpRoot>& roots);
+// An upper estimate of the solver's peak memory under these caps (the model
+// itself not included): the successor table, the FIB, max_alpha_vectors
+// vectors with their witnesses and max_belief_points points.
+std::size_t EstimatePomdpSolveBytes(const PomdpSize& size, const PomdpSolverOptions& options);
+inline std::size_t EstimatePomdpSolveBytes(const PomdpModel& model, const std::vector<PomdpRoot>& roots,
+                                           const PomdpSolverOptions& options) {
+  return EstimatePomdpSolveBytes(MeasurePomdp(model, roots), options);
+}
+// "123 MiB".
+std::string FormatMiB(std::size_t bytes);
 
 // Solves from several roots. INVALID_ARGUMENT for an invalid model, invalid
 // options or limits, no roots, a root belief that fails CheckBelief or a

@@ -1240,6 +1240,26 @@ TEST_F(SessionServers, APolicyFileFromAnotherSolverIsCheckedAndUsed) {
   EXPECT_TRUE(st.ok()) << Describe(st);
 }
 
+TEST_F(SessionServers, ANonMyopicModelTooBigForTheMemoryBoundIsRefusedBeforeSolving) {
+  ASSERT_TRUE(client_->WaitForServing(seconds(300)).ok()) << session_->log();
+  // 73 yaws x 7 rolls = 511 orientations: 512 hypotheses, the server's limit.
+  v1::CreateSessionRequest r = ActiveRequest(v1::VIEW_POLICY_NON_MYOPIC);
+  r.mutable_classes_of_interest(0)->set_yaw_bins(73);
+  r.mutable_classes_of_interest(0)->set_roll_bins(7);
+  v1::CreateSessionResponse created;
+  const auto t0 = std::chrono::steady_clock::now();
+  const grpc::Status st = client_->CreateSession(r, &created, seconds(60));
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(st.error_code(), C::RESOURCE_EXHAUSTED) << Describe(st);
+  EXPECT_NE(st.error_message().find("512 hypotheses x 42 viewpoints"), std::string::npos) << st.error_message();
+  EXPECT_NE(st.error_message().find("over its bound of 2048 MiB"), std::string::npos) << st.error_message();
+  EXPECT_NE(st.error_message().find("--pomdp-max-memory-mb"), std::string::npos) << st.error_message();
+  std::printf("511 orientations refused in %.2f s: %s\n", s, st.error_message().c_str());
+  // The same hypotheses with a policy that needs no solve are served.
+  r.set_policy(v1::VIEW_POLICY_GREEDY_MI);
+  EXPECT_TRUE(client_->CreateSession(r, &created, seconds(60)).ok());
+}
+
 TEST_F(SessionServers, ASolveWhoseClientGaveUpStopsAndIsNotCached) {
   // A budget no solve meets in seconds and no wall-time cap: only the client's deadline can stop it.
   std::vector<std::string> args = SessionArgs({"--pomdp-max-seconds", "0"}, "gave-up");

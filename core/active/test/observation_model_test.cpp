@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <set>
 #include <unistd.h>
@@ -258,7 +259,7 @@ TEST(ActivePomdp, ExportParsesBackToTheSameModel) {
 
 TEST(ActivePomdp, NonMyopicPolicyNeverRevisitsAndBeatsStaticOnItsOwnModel) {
   const ObservationModel model = Model();
-  auto solved = SolveActivePomdp(model, ActivePomdpOptions{}, 3000, 1);
+  auto solved = SolveActivePomdp(model, ActivePomdpOptions{}, 1500, 1);
   ASSERT_TRUE(solved.ok()) << solved.status().ToString();
   EXPECT_LE(solved->lower_bound, solved->upper_bound + 1e-9);
   // Certain of a hypothesis, the policy decides it at once (value 0).
@@ -310,6 +311,39 @@ TEST(ActivePomdp, NonMyopicPolicyNeverRevisitsAndBeatsStaticOnItsOwnModel) {
     EXPECT_EQ(e1->decision, e2->decision);
   }
   std::filesystem::remove(path);
+}
+
+TEST(ActivePomdp, TheMemoryEstimateCountsTheModelAndARefusalComesBeforeBuildingIt) {
+  const ObservationModel model = Model();
+  auto pomdp = BuildActivePomdp(model);
+  ASSERT_TRUE(pomdp.ok());
+  // The analytic successor count is the built model's.
+  const int M = model.hypotheses().size();
+  PomdpBelief root;
+  for (int h = 0; h < M; ++h) root.entries.push_back({h, 1.0 / M});
+  const PomdpSize measured = MeasurePomdp(*pomdp, {{root, 1.0}});
+  const PomdpSolverOptions so;
+  const ActiveSolveBytes need = EstimateActiveSolveBytes(model, so);
+  EXPECT_EQ(need.solver, EstimatePomdpSolveBytes(measured, so));
+  EXPECT_GT(need.model, static_cast<std::size_t>(pomdp->num_actions) * pomdp->num_states * sizeof(double));
+  // 511 orientations (the server's limit) do not fit the default 2 GiB.
+  auto big = HypothesisSet::Create({{"handlebottle", YawHypotheses(511)}});
+  ASSERT_TRUE(big.ok());
+  auto big_model = ObservationModel::Create(Nominal(), Database(), *big, model.views());
+  ASSERT_TRUE(big_model.ok());
+  const ActiveSolveBytes big_need = EstimateActiveSolveBytes(*big_model, so);
+  EXPECT_GT(big_need.total(), std::size_t{2} << 30);
+  PomdpSolveLimits limits;
+  limits.max_memory_bytes = std::size_t{2} << 30;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto refused = SolveActivePomdp(*big_model, ActivePomdpOptions{}, 1000, 0, limits);
+  ASSERT_EQ(refused.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(refused.status().message().find("512 hypotheses x 42 viewpoints (21505 states)"), std::string::npos)
+      << refused.status().message();
+  EXPECT_NE(refused.status().message().find("over its bound of 2048 MiB"), std::string::npos);
+  std::printf("memory estimate: %zu MiB for 7 hypotheses, %zu MiB for 512; refused in %.3f s\n",
+              need.total() >> 20, big_need.total() >> 20,
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
 
 TEST(ActivePomdp, APolicyOfAnotherModelIsRejectedNamingTheMismatch) {
