@@ -92,7 +92,7 @@ std::string PlanningCache::PolicyPath(const PlanningModel& pm) const {
   return (std::filesystem::path(options_.cache_dir) / ("active-policy-" + h.Hex() + ".policy")).string();
 }
 
-void PlanningCache::TrimPolicyFiles(const std::string& keep) const {
+int TrimPolicyCache(const std::string& dir, int max_files, std::size_t max_bytes, const std::string& keep) {
   namespace fs = std::filesystem;
   struct File {
     fs::path path;
@@ -101,29 +101,36 @@ void PlanningCache::TrimPolicyFiles(const std::string& keep) const {
   };
   std::vector<File> files;
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(options_.cache_dir, ec)) {
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
     if (name.rfind("active-policy-", 0) != 0 || e.path().extension() != ".policy") continue;
     std::error_code fe;
     File f{e.path(), e.last_write_time(fe), e.file_size(fe)};
     if (!fe) files.push_back(std::move(f));
   }
-  std::sort(files.begin(), files.end(), [](const File& a, const File& b) { return a.time > b.time; });  // newest first
+  // Newest first; the kept file counts first of all.
+  std::sort(files.begin(), files.end(), [&keep](const File& a, const File& b) {
+    const bool ka = a.path.string() == keep, kb = b.path.string() == keep;
+    return ka != kb ? ka : a.time > b.time;
+  });
   std::size_t count = 0;
   std::uintmax_t bytes = 0;
+  int removed = 0;
   for (const File& f : files) {
-    const bool is_keep = f.path.string() == keep;
-    if (is_keep || (count + 1 <= static_cast<std::size_t>(options_.max_policy_files) &&
-                    bytes + f.bytes <= options_.max_policy_bytes)) {
+    if (f.path.string() == keep ||
+        (count + 1 <= static_cast<std::size_t>(max_files) && bytes + f.bytes <= max_bytes)) {
       ++count;
       bytes += f.bytes;
       continue;
     }
     std::error_code re;
     fs::remove(f.path, re);
-    if (!re) spdlog::info("policy cache: removed '{}' ({} bytes; bounds {} files, {} bytes)", f.path.string(), f.bytes,
-                          options_.max_policy_files, options_.max_policy_bytes);
+    if (re) continue;
+    ++removed;
+    spdlog::info("policy cache: removed '{}' ({} bytes; bounds {} files, {} bytes)", f.path.string(), f.bytes,
+                 max_files, max_bytes);
   }
+  return removed;
 }
 
 Result<PolicyHandle> PlanningCache::SuppliedPolicy(PlanningModel& pm, const std::string& name) {
@@ -195,7 +202,7 @@ Result<PolicyHandle> PlanningCache::Policy(PlanningModel& pm, const StopCheck& s
     }
     if (st.ok()) {
       spdlog::info("cached the policy as '{}'", path);
-      TrimPolicyFiles(path);
+      TrimPolicyCache(options_.cache_dir, options_.max_policy_files, options_.max_policy_bytes, path);
     } else {
       std::filesystem::remove(tmp, ec);
       spdlog::warn("cannot cache the policy in '{}': {}", options_.cache_dir, st.ToString());

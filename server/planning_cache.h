@@ -81,8 +81,6 @@ class PlanningCache {
 
  private:
   PlanningCache() = default;
-  // Removes the oldest policy files beyond the bounds, never `keep`.
-  void TrimPolicyFiles(const std::string& keep) const;
 
   std::shared_ptr<const NominalObservationModel> nominal_;
   const RecognitionDatabase* db_ = nullptr;
@@ -93,6 +91,12 @@ class PlanningCache {
   std::map<std::string, std::shared_ptr<PlanningModel>> models_;
   std::atomic<std::int64_t> uses_{0};
 };
+
+// Keeps at most `max_files` solved-policy files (active-policy-*.policy) of
+// `dir`, of at most `max_bytes` together, removing the oldest first (by
+// modification time); never removes `keep` (a path, may be empty). Other
+// files are not touched. Returns the number removed.
+int TrimPolicyCache(const std::string& dir, int max_files, std::size_t max_bytes, const std::string& keep);
 
 // The exact identity of a hypothesis set and its costs (hex of a hash).
 std::string HypothesisKey(const HypothesisSet& hypotheses);

@@ -25,3 +25,6 @@ set_tests_properties(session_server PROPERTIES TIMEOUT 600
 # (no servers, no models): expiry on an injected clock, restarts, replicas.
 find_package(SQLite3 REQUIRED)
 vantage_test(session_registry_test SOURCES session_registry_test.cpp LIBS vantage_session_registry SQLite::SQLite3)
+
+# The solved-policy cache's bounds on disk (no models, no servers).
+vantage_test(planning_cache_test SOURCES planning_cache_test.cpp LIBS vantage_session_service)
