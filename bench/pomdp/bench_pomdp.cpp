@@ -80,39 +80,46 @@ int main(int argc, char** argv) {
   }
   json runs = json::array();
   ActivePomdpPolicy longest;
-  for (double budget : budgets) {
-    PomdpSolveLimits cap;
-    cap.max_seconds = budget;
-    const auto solved =
-        OrDie(SolveActivePomdp(model, options, std::numeric_limits<std::int64_t>::max(), seed, cap), "solve");
-    const double gap = solved.upper_bound - solved.lower_bound;
-    // Time to a gap of 1% of |lower bound| from the anytime history.
-    double t_one_percent = -1;
-    for (const auto& h : solved.history)
-      if (h.upper - h.lower <= 0.01 * std::abs(h.lower)) {
-        t_one_percent = h.elapsed_s;
-        break;
-      }
-    std::printf(
-        "budget %6.1f s: used %6.1f s, %lld backups, bounds [%.3f, %.3f], gap %.3f (%.2f%%), %zu alpha vectors, "
-        "1%% gap at %s\n",
-        budget, solved.solve_seconds, static_cast<long long>(solved.solve_backups), solved.lower_bound,
-        solved.upper_bound, gap,
-                100 * gap / std::abs(solved.lower_bound), solved.policy.alpha_vectors.size(),
-                t_one_percent < 0 ? "not reached" : (std::to_string(t_one_percent) + " s").c_str());
-    json history = json::array();
-    for (const auto& h : solved.history) history.push_back({h.elapsed_s, h.backups, h.lower, h.upper});
-    runs.push_back({{"budget_s", budget},
-                    {"seconds", solved.solve_seconds},
-                    {"backups", solved.solve_backups},
-                    {"lower", solved.lower_bound},
-                    {"upper", solved.upper_bound},
-                    {"gap", gap},
-                    {"alpha_vectors", solved.policy.alpha_vectors.size()},
-                    {"time_to_1pct_gap_s", t_one_percent},
-                    {"history", history}});
-    longest = solved;
-  }
+  // Each budget with the viewpoint as an observed part (mixed observability,
+  // the default) and as a plain POMDP, in the same run.
+  for (double budget : budgets)
+    for (const bool mixed : {true, false}) {
+      ActivePomdpOptions variant = options;
+      variant.mixed_observability = mixed;
+      PomdpSolveLimits cap;
+      cap.max_seconds = budget;
+      const auto solved =
+          OrDie(SolveActivePomdp(model, variant, std::numeric_limits<std::int64_t>::max(), seed, cap), "solve");
+      const double gap = solved.upper_bound - solved.lower_bound;
+      // Time to a gap of 1% of |lower bound| from the anytime history.
+      double t_one_percent = -1;
+      for (const auto& h : solved.history)
+        if (h.upper - h.lower <= 0.01 * std::abs(h.lower)) {
+          t_one_percent = h.elapsed_s;
+          break;
+        }
+      std::printf(
+          "%-5s budget %6.1f s: used %6.1f s, %7lld backups, bounds [%.3f, %.3f], gap %.3f (%.2f%%), %zu alpha "
+          "vectors, 1%% gap at %s\n",
+          mixed ? "mixed" : "plain", budget, solved.solve_seconds, static_cast<long long>(solved.solve_backups),
+          solved.lower_bound, solved.upper_bound, gap, 100 * gap / std::abs(solved.lower_bound),
+          solved.policy.alpha_vectors.size(),
+          t_one_percent < 0 ? "not reached" : (std::to_string(t_one_percent) + " s").c_str());
+      std::fflush(stdout);
+      json history = json::array();
+      for (const auto& h : solved.history) history.push_back({h.elapsed_s, h.backups, h.lower, h.upper});
+      runs.push_back({{"budget_s", budget},
+                      {"solver", mixed ? "mixed" : "plain"},
+                      {"seconds", solved.solve_seconds},
+                      {"backups", solved.solve_backups},
+                      {"lower", solved.lower_bound},
+                      {"upper", solved.upper_bound},
+                      {"gap", gap},
+                      {"alpha_vectors", solved.policy.alpha_vectors.size()},
+                      {"time_to_1pct_gap_s", t_one_percent},
+                      {"history", history}});
+      if (mixed) longest = solved;
+    }
   out["runs"] = runs;
   out["history_columns"] = {"elapsed_s", "backups", "lower", "upper"};
   if (backups > 0) {

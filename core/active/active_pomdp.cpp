@@ -77,6 +77,11 @@ Result<PomdpModel> BuildActivePomdp(const ObservationModel& model, const ActiveP
   for (int a = 0; a < p.num_actions; ++a)
     for (int s = 0; s < p.num_states; ++s)
       if (p.observation[a][s].empty()) p.observation[a][s] = {{decided, 1.0}};
+  if (options.mixed_observability) {
+    p.observed_part.resize(p.num_states);
+    for (int s = 0; s < terminal; ++s) p.observed_part[s] = s / M;  // the viewpoint
+    p.observed_part[terminal] = X;
+  }
   p.initial_belief.assign(p.num_states, 0.0);
   for (int x = 0; x < X; ++x)
     for (int h = 0; h < M; ++h) p.initial_belief[x * M + h] = 1.0 / (X * M);

@@ -37,6 +37,10 @@ struct ActivePomdpOptions {
   double discount = 0.99;
   double revisit_penalty = 10.0;     // extra cost of measuring at the current viewpoint again
   double min_root_probability = 1e-4;  // first observations rarer than this are not roots
+  // Tell the solver that the viewpoint is observed (PomdpModel::observed_part):
+  // alpha vectors per viewpoint over its 7-or-so hypotheses, not over all
+  // states. The same POMDP; false solves it as a plain one.
+  bool mixed_observability = true;
   Status Validate() const;
 };
 
@@ -47,8 +51,9 @@ void VisitFields(Io& io, S& o) {
   io(o.discount);
   io(o.revisit_penalty);
   io(o.min_root_probability);
+  io(o.mixed_observability);
 }
-VANTAGE_FIELDS_COUNTED(ActivePomdpOptions, 24);
+VANTAGE_FIELDS_COUNTED(ActivePomdpOptions, 32);
 
 Result<PomdpModel> BuildActivePomdp(const ObservationModel& model, const ActivePomdpOptions& options = {});
 
@@ -90,7 +95,7 @@ void VisitFields(Io& io, S& o) {
   io(o.solve_backups);
   io(o.solve_seed);
 }
-VANTAGE_FIELDS_COUNTED(ActivePlanningOptions, 72);
+VANTAGE_FIELDS_COUNTED(ActivePlanningOptions, 80);
 
 // Builds and solves the POMDP with a budget of `backups` (the same inputs
 // give the same policy), cut short by `limits` if they bind.

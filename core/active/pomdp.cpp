@@ -41,6 +41,44 @@ Status CheckNames(const std::vector<std::string>& names, int count, const char* 
 
 }  // namespace
 
+namespace {
+
+// The observed part of s' must follow from (observed part of s, a, z).
+Status CheckObservedPart(const PomdpModel& m) {
+  if (m.observed_part.empty()) return Status::Ok();
+  if (static_cast<int>(m.observed_part.size()) != m.num_states)
+    return InvalidArgument("observed_part has " + std::to_string(m.observed_part.size()) + " entries, expected " +
+                           std::to_string(m.num_states));
+  int groups = 0;
+  for (int s = 0; s < m.num_states; ++s) {
+    if (m.observed_part[s] < 0 || m.observed_part[s] >= m.num_states)
+      return InvalidArgument("observed_part[" + std::to_string(s) + "] = " + std::to_string(m.observed_part[s]) +
+                             " is outside [0, num_states)");
+    groups = std::max(groups, m.observed_part[s] + 1);
+  }
+  // next[(g · A + a) · Z + z] = the observed part after (g, a, z), −1 = not seen yet.
+  std::vector<int> next(static_cast<std::size_t>(groups) * m.num_actions * m.num_observations, -1);
+  for (int a = 0; a < m.num_actions; ++a)
+    for (int s = 0; s < m.num_states; ++s)
+      for (const SparseEntry& t : m.transition[a][s]) {
+        if (t.p <= 0) continue;
+        for (const SparseEntry& o : m.observation[a][t.index]) {
+          if (o.p <= 0) continue;
+          const int g = m.observed_part[s], g2 = m.observed_part[t.index];
+          int& seen = next[(static_cast<std::size_t>(g) * m.num_actions + a) * m.num_observations + o.index];
+          if (seen < 0) seen = g2;
+          if (seen != g2)
+            return InvalidArgument("observed_part is not observed: from observed part " + std::to_string(g) +
+                                   ", action " + std::to_string(a) + " and observation " + std::to_string(o.index) +
+                                   " the next state's observed part may be " + std::to_string(seen) + " or " +
+                                   std::to_string(g2));
+        }
+      }
+  return Status::Ok();
+}
+
+}  // namespace
+
 Status PomdpModel::Validate() const {
   if (num_states < 1) return InvalidArgument("num_states must be >= 1 (got " + std::to_string(num_states) + ")");
   if (num_actions < 1) return InvalidArgument("num_actions must be >= 1 (got " + std::to_string(num_actions) + ")");
@@ -85,7 +123,8 @@ Status PomdpModel::Validate() const {
                            std::to_string(num_states));
   std::vector<SparseEntry> b0;
   for (int s = 0; s < num_states; ++s) b0.push_back({s, initial_belief[s]});
-  return CheckRow(b0, num_states, "initial_belief", "s");
+  VANTAGE_RETURN_IF_ERROR(CheckRow(b0, num_states, "initial_belief", "s"));
+  return CheckObservedPart(*this);
 }
 
 PomdpBelief PomdpBelief::FromDense(const std::vector<double>& dense) {

@@ -41,13 +41,23 @@ struct PomdpModel {
   // Optional names; empty = numbered. When given, one per state/action/observation.
   std::vector<std::string> state_names, action_names, observation_names;
   std::vector<double> initial_belief;  // dense over states, sums to 1
+  // Mixed observability (Ong, Png, Hsu & Lee 2010), optional: the fully
+  // observed part of each state (e.g. the camera's viewpoint), a value ≥ 0
+  // per state; empty = none. It must be known after every step: the observed
+  // part of s' is decided by the observed part of s, the action and the
+  // observation. The solver then keeps its alpha vectors per observed value
+  // and computes each over that value's states only. The .pomdp export does
+  // not carry it (SARSOP reads the plain model).
+  std::vector<int> observed_part;
 
   // OK, or INVALID_ARGUMENT naming the first problem: a count < 1, an array of
   // the wrong size, an index out of range or repeated within a row, a
   // probability outside [0, 1] or not finite, a T or O row whose sum differs
   // from 1 by more than kPomdpProbabilityTolerance (the message names the row
   // as "transition[a=..][s=..]" or "observation[a=..][s'=..]"), a non-finite
-  // reward, a bad initial belief, or γ outside (0, 1).
+  // reward, a bad initial belief, γ outside (0, 1), or an observed_part of
+  // the wrong size, with a negative value, or not decided by (observed part
+  // of s, a, z).
   Status Validate() const;
 };
 

@@ -303,9 +303,14 @@ class Solver {
     int k = 0;
     return LowerValue(b.entries.data(), b.entries.size(), &k);
   }
-  // Adds a vector; successors are the vectors its plan continues with
-  // (empty = the new vector itself, for a blind policy).
-  void AddAlpha(int action, const std::vector<double>& values, const PomdpBelief* witness, std::vector<int> successors);
+  // Adds a vector of part `group` (−1 = every part); successors are the
+  // vectors its plan continues with (empty = the new vector itself, for a
+  // blind policy).
+  void AddAlpha(int action, const std::vector<double>& values, const PomdpBelief* witness, std::vector<int> successors,
+                int group);
+  int GroupOf(int state) const { return mixed_ ? model_.observed_part[state] : 0; }
+  void InitGroups();
+  void RebuildGroupLists();
   void Prune();
 
   void Expand(const PomdpBelief& b, Expansion* e);
@@ -338,6 +343,17 @@ class Solver {
   std::vector<PomdpBelief> alpha_witness_;  // empty belief for the blind vectors
   std::vector<std::vector<int>> alpha_successors_;  // distinct α_{a,z} of each vector's plan
   int default_alpha_ = 0;  // the blind vector used for observations of probability 0
+  // Mixed observability (model_.observed_part non-empty): each backed-up
+  // vector belongs to the observed part of its witness and is computed over
+  // that part's states only (elsewhere it holds floor_, a valid lower bound
+  // anywhere); the blind vectors belong to every part. group_alphas_[g] lists
+  // the vectors a belief of part g is evaluated against. Plain POMDP: one
+  // part, every vector in it.
+  bool mixed_ = false;
+  double floor_ = 0.0;                          // min R / (1 − γ)
+  std::vector<std::vector<int>> group_states_;  // [g] → its states, ascending
+  std::vector<int> alpha_group_;                // [k] → its part, −1 = every part
+  std::vector<std::vector<int>> group_alphas_;  // [g] → vectors evaluated at its beliefs, ascending
   int next_prune_size_ = kMinPruneSize;
   bool alpha_limit_reached_ = false;
 
@@ -415,7 +431,7 @@ void Solver::InitLowerBound() {
       best_sum = sum;
       default_alpha_ = a;
     }
-    AddAlpha(a, alpha, nullptr, {});
+    AddAlpha(a, alpha, nullptr, {}, -1);
   }
 }
 
@@ -480,28 +496,78 @@ Status Solver::InitUpperBound(PomdpSolution* out) {
 }
 
 double Solver::LowerValue(const SparseEntry* b, std::size_t n, int* argmax) {
-  const int K = num_alpha();
+  if (!mixed_) {
+    const int K = num_alpha();
+    acc_.assign(K, 0.0);
+    double* acc = acc_.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double p = b[i].p;
+      const double* col = alpha_cols_[b[i].index].data();
+      for (int k = 0; k < K; ++k) acc[k] += p * col[k];
+    }
+    int best = 0;
+    for (int k = 1; k < K; ++k)
+      if (acc[k] > acc[best]) best = k;
+    *argmax = best;
+    return K > 0 ? acc[best] : -kInf;
+  }
+  // One observed part (a belief never spans two): only its vectors.
+  const std::vector<int>& ids = group_alphas_[n > 0 ? GroupOf(b[0].index) : 0];
+  const std::size_t K = ids.size();
   acc_.assign(K, 0.0);
   double* acc = acc_.data();
+  const int* id = ids.data();
   for (std::size_t i = 0; i < n; ++i) {
     const double p = b[i].p;
     const double* col = alpha_cols_[b[i].index].data();
-    for (int k = 0; k < K; ++k) acc[k] += p * col[k];
+    for (std::size_t j = 0; j < K; ++j) acc[j] += p * col[id[j]];
   }
-  int best = 0;
-  for (int k = 1; k < K; ++k)
-    if (acc[k] > acc[best]) best = k;
-  *argmax = best;
+  std::size_t best = 0;
+  for (std::size_t j = 1; j < K; ++j)
+    if (acc[j] > acc[best]) best = j;
+  *argmax = K > 0 ? id[best] : 0;
   return K > 0 ? acc[best] : -kInf;
 }
 
 void Solver::AddAlpha(int action, const std::vector<double>& values, const PomdpBelief* witness,
-                      std::vector<int> successors) {
-  if (successors.empty()) successors.push_back(num_alpha());
+                      std::vector<int> successors, int group) {
+  const int k = num_alpha();
+  if (successors.empty()) successors.push_back(k);
   for (int s = 0; s < S_; ++s) alpha_cols_[s].push_back(values[s]);
   alpha_action_.push_back(action);
   alpha_witness_.push_back(witness != nullptr ? *witness : PomdpBelief{});
   alpha_successors_.push_back(std::move(successors));
+  alpha_group_.push_back(group);
+  if (group < 0) {
+    for (auto& ids : group_alphas_) ids.push_back(k);
+  } else {
+    group_alphas_[group].push_back(k);
+  }
+}
+
+void Solver::InitGroups() {
+  mixed_ = !model_.observed_part.empty();
+  double min_reward = kInf;
+  for (const auto& row : model_.reward)
+    for (double r : row) min_reward = std::min(min_reward, r);
+  floor_ = min_reward / (1.0 - gamma_);
+  int groups = 1;
+  if (mixed_)
+    for (int g : model_.observed_part) groups = std::max(groups, g + 1);
+  group_states_.assign(groups, {});
+  for (int s = 0; s < S_; ++s) group_states_[GroupOf(s)].push_back(s);
+  group_alphas_.assign(groups, {});
+}
+
+void Solver::RebuildGroupLists() {
+  for (auto& ids : group_alphas_) ids.clear();
+  for (int k = 0; k < num_alpha(); ++k) {
+    if (alpha_group_[k] < 0) {
+      for (auto& ids : group_alphas_) ids.push_back(k);
+    } else {
+      group_alphas_[alpha_group_[k]].push_back(k);
+    }
+  }
 }
 
 void Solver::Prune() {
@@ -554,6 +620,7 @@ void Solver::Prune() {
       alpha_action_[to] = alpha_action_[k];
       alpha_witness_[to] = std::move(alpha_witness_[k]);
       alpha_successors_[to] = std::move(alpha_successors_[k]);
+      alpha_group_[to] = alpha_group_[k];
     }
     for (int& next : alpha_successors_[to]) next = new_index[next];
   }
@@ -562,6 +629,8 @@ void Solver::Prune() {
   alpha_action_.resize(kept);
   alpha_witness_.resize(kept);
   alpha_successors_.resize(kept);
+  alpha_group_.resize(kept);
+  RebuildGroupLists();
   next_prune_size_ = std::max(kMinPruneSize, 2 * kept);
 }
 
@@ -649,10 +718,14 @@ void Solver::BackupLower(const PomdpBelief& b, const Expansion& e) {
     LowerValue(e.entries.data() + br.begin, static_cast<std::size_t>(br.end - br.begin),
                &chosen_alpha_[br.observation]);
   }
-  std::vector<double> alpha(S_);
+  // Mixed observability: only the witness's part (its states are all that
+  // beliefs of this part can weigh); floor_ elsewhere.
+  const int group = mixed_ ? GroupOf(b.entries.front().index) : -1;
+  std::vector<double> alpha(S_, floor_);
   std::vector<int> successors;
   bool uses_default = false;
-  for (int s = 0; s < S_; ++s) {
+  const std::vector<int>& states = group_states_[std::max(group, 0)];
+  for (int s : states) {
     double v = model_.reward[best_action][s];
     for (const Successor* it = SuccBegin(best_action, s); it != SuccEnd(best_action, s); ++it) {
       int k = chosen_alpha_[it->observation];
@@ -672,7 +745,7 @@ void Solver::BackupLower(const PomdpBelief& b, const Expansion& e) {
   if (uses_default) successors.push_back(default_alpha_);
   std::sort(successors.begin(), successors.end());
   successors.erase(std::unique(successors.begin(), successors.end()), successors.end());
-  AddAlpha(best_action, alpha, &b, std::move(successors));
+  AddAlpha(best_action, alpha, &b, std::move(successors), mixed_ ? group : 0);
 }
 
 int Solver::ArgmaxWithTies(const std::vector<double>& values) {
@@ -737,6 +810,7 @@ void Solver::Trial(const PomdpBelief& root, double epsilon) {
 Result<PomdpSolution> Solver::Run() {
   PomdpSolution out;
   BuildSuccessors();
+  InitGroups();
   chosen_alpha_.assign(model_.num_observations, -1);
   InitLowerBound();
   VANTAGE_RETURN_IF_ERROR(InitUpperBound(&out));
@@ -863,6 +937,12 @@ Result<PomdpSolution> SolvePomdp(const PomdpModel& model, const std::vector<Pomd
   for (std::size_t r = 0; r < roots.size(); ++r) {
     const Status st = CheckBelief(roots[r].belief, model.num_states);
     if (!st.ok()) return InvalidArgument("root " + std::to_string(r) + ": " + st.message());
+    if (!model.observed_part.empty())
+      for (const SparseEntry& e : roots[r].belief.entries)
+        if (model.observed_part[e.index] != model.observed_part[roots[r].belief.entries.front().index])
+          return InvalidArgument("root " + std::to_string(r) +
+                                 " spans two observed parts: a belief of a mixed-observability model knows its "
+                                 "observed part");
     if (!(roots[r].weight > 0.0) || !std::isfinite(roots[r].weight))
       return InvalidArgument("root " + std::to_string(r) + " has weight " + std::to_string(roots[r].weight) +
                              ", must be > 0 and finite");

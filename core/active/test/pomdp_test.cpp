@@ -649,6 +649,85 @@ TEST(PomdpSolver, AlphaVectorLimitStopsTheSolve) {
   EXPECT_LE(sol->lower, sol->upper + kBoundSlack);
 }
 
+// Mixed observability: the viewpoint as an observed part.
+
+PomdpModel WithObservedViewpoint(PomdpModel m, int hypotheses) {
+  m.observed_part.resize(m.num_states);
+  for (int s = 0; s < m.num_states; ++s) m.observed_part[s] = s / hypotheses;  // the terminal state: its own part
+  return m;
+}
+
+TEST(MixedObservability, GivesThePlainSolversValueWhenBothConverge) {
+  const PomdpModel plain = ViewpointModel();
+  const PomdpModel mixed = WithObservedViewpoint(plain, 2);
+  ASSERT_TRUE(mixed.Validate().ok()) << mixed.Validate().ToString();
+  PomdpSolverOptions options;
+  options.target_gap = 1e-8;
+  auto a = SolvePomdp(plain, options);
+  auto b = SolvePomdp(mixed, options);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->stop, PomdpSolveStop::kConverged);
+  ASSERT_EQ(b->stop, PomdpSolveStop::kConverged);
+  EXPECT_NEAR(a->lower, b->lower, 1e-6);
+  EXPECT_NEAR(a->upper, b->upper, 1e-6);
+  // The same values at the beliefs a run can reach: the start and, after the
+  // exact viewpoint, certainty (the mixed solver's vectors of a viewpoint are
+  // backed up at its reachable beliefs only; elsewhere they are looser).
+  for (const PomdpBelief& x : {PomdpBelief{{{0, 0.5}, {1, 0.5}}}, PomdpBelief::PointMass(2), PomdpBelief::PointMass(3)})
+    EXPECT_NEAR(a->policy.Value(x), b->policy.Value(x), 1e-6) << x.entries.front().index;
+  EXPECT_EQ(a->policy.BestAction(PomdpBelief{{{0, 0.5}, {1, 0.5}}}),
+            b->policy.BestAction(PomdpBelief{{{0, 0.5}, {1, 0.5}}}));
+  // One part for every state is the plain POMDP.
+  PomdpModel one_part = Tiger();
+  one_part.observed_part.assign(one_part.num_states, 0);
+  auto c = SolvePomdp(one_part, options);
+  auto d = SolvePomdp(Tiger(), options);
+  ASSERT_TRUE(c.ok() && d.ok());
+  EXPECT_NEAR(c->lower, d->lower, 1e-6);
+}
+
+TEST(MixedObservability, BoundsBracketThePlainSolversOnTheActiveRecognitionShape) {
+  const PomdpModel plain = ActiveRecognitionLikeModel(11);
+  const PomdpModel mixed = WithObservedViewpoint(plain, 7);
+  ASSERT_TRUE(mixed.Validate().ok()) << mixed.Validate().ToString();
+  std::vector<PomdpRoot> roots;
+  for (int v : {0, 10, 20}) {
+    PomdpBelief b;
+    for (int h = 0; h < 7; ++h) b.entries.push_back({v * 7 + h, 1.0 / 7});
+    roots.push_back({b, 1.0});
+  }
+  PomdpSolverOptions options;
+  options.max_backups = 600;
+  auto a = SolvePomdp(plain, roots, options);
+  auto b = SolvePomdp(mixed, roots, options);
+  ASSERT_TRUE(a.ok() && b.ok());
+  // Both bracket the same V*.
+  EXPECT_LE(b->lower, a->upper + kBoundSlack);
+  EXPECT_LE(a->lower, b->upper + kBoundSlack);
+  EXPECT_LE(b->lower, b->upper + kBoundSlack);
+  ExpectMonotoneHistory(*b);
+  std::printf("600 backups: plain [%.4f, %.4f] in %.2f s, mixed [%.4f, %.4f] in %.2f s\n", a->lower, a->upper,
+              a->elapsed_s, b->lower, b->upper, b->elapsed_s);
+  // Its vectors stay lower bounds everywhere (floor outside their viewpoint).
+  for (const AlphaVector& alpha : b->policy.alpha_vectors)
+    for (double v : alpha.values) EXPECT_TRUE(std::isfinite(v));
+}
+
+TEST(MixedObservability, ModelsAndRootsThatBreakItAreRejected) {
+  PomdpModel m = WithObservedViewpoint(ViewpointModel(), 2);
+  m.observed_part[1] = 1;  // hypothesis 1 at viewpoint 0 claims viewpoint 1: a move's arrival then is ambiguous
+  const Status st = m.Validate();
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("observed_part is not observed"), std::string::npos) << st.message();
+  m = WithObservedViewpoint(ViewpointModel(), 2);
+  m.observed_part.pop_back();
+  EXPECT_NE(m.Validate().message().find("observed_part has 4 entries"), std::string::npos);
+  m = WithObservedViewpoint(ViewpointModel(), 2);
+  auto sol = SolvePomdp(m, {{PomdpBelief{{{0, 0.5}, {2, 0.5}}}, 1.0}}, PomdpSolverOptions{});
+  EXPECT_EQ(sol.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(sol.status().message().find("spans two observed parts"), std::string::npos) << sol.status().message();
+}
+
 // Budgets, caps and bounds.
 
 std::vector<PomdpRoot> ThreeViewRoots() {
