@@ -237,6 +237,7 @@ int main(int argc, char** argv) {
   int per_hypothesis = 10, starts = 50;
   std::int64_t pomdp_backups = 3 * kDefaultActiveSolveBackups;
   std::string pomdp_policy;
+  bool plain_pomdp = false;
   std::uint64_t seed = 1;
   bool trace = false;
   ObservationModelOptions obs = bench::DissertationObservationModel();
@@ -255,6 +256,8 @@ int main(int argc, char** argv) {
                  "Run the non-myopic policy from this .policy file (APPL/SARSOP XML for the model bench_pomdp "
                  "--pomdp-out exports) instead of solving")
       ->check(CLI::ExistingFile);
+  app.add_flag("--plain-pomdp", plain_pomdp,
+               "Solve the POMDP as a plain one (default: the viewpoint as an observed part, mixed observability)");
   app.add_option("--seed", seed, "Seed of the scenes, the sensor noise, the starts and the solver")
       ->capture_default_str();
   app.add_flag("--trace", trace, "Print the first episode of every scene");
@@ -297,6 +300,7 @@ int main(int argc, char** argv) {
     out["single_view_bottle_vs_not_accuracy"] = static_cast<double>(right_class) / n_obs;
 
     ActivePomdpOptions po;
+    po.mixed_observability = !plain_pomdp;
     const double t_solve = bench::NowSeconds();
     ActivePomdpPolicy pomdp;
     if (pomdp_policy.empty()) {
@@ -352,6 +356,7 @@ int main(int argc, char** argv) {
                         {"pomdp",
                          {{"budget_backups", pomdp_backups},
                           {"policy_file", pomdp_policy},
+                          {"mixed_observability", po.mixed_observability},
                           {"seconds", pomdp.solve_seconds},
                           {"stop", pomdp_policy.empty() ? PomdpSolveStopName(pomdp.stop) : "file"},
                           {"lower_bound", pomdp.lower_bound},

@@ -297,8 +297,11 @@ class Solver {
   void InitLowerBound();
   Status InitUpperBound(PomdpSolution* out);
 
-  // max_k α_k·b over (possibly unnormalised) entries; *argmax gets k.
+  // max_k α_k·b over (possibly unnormalised) entries; *argmax gets k. With
+  // mixed observability over the vectors listed for b's part.
   double LowerValue(const SparseEntry* b, std::size_t n, int* argmax);
+  // The same over every vector.
+  double LowerValueAll(const SparseEntry* b, std::size_t n, int* argmax);
   double LowerValue(const PomdpBelief& b) {
     int k = 0;
     return LowerValue(b.entries.data(), b.entries.size(), &k);
@@ -343,16 +346,15 @@ class Solver {
   std::vector<PomdpBelief> alpha_witness_;  // empty belief for the blind vectors
   std::vector<std::vector<int>> alpha_successors_;  // distinct α_{a,z} of each vector's plan
   int default_alpha_ = 0;  // the blind vector used for observations of probability 0
-  // Mixed observability (model_.observed_part non-empty): each backed-up
-  // vector belongs to the observed part of its witness and is computed over
-  // that part's states only (elsewhere it holds floor_, a valid lower bound
-  // anywhere); the blind vectors belong to every part. group_alphas_[g] lists
-  // the vectors a belief of part g is evaluated against. Plain POMDP: one
-  // part, every vector in it.
+  // Mixed observability (model_.observed_part non-empty): a belief of
+  // observed part g is evaluated against the vectors listed for g only. A
+  // backed-up vector is listed for its witness's part; pruning also lists it
+  // for every part at one of whose witnesses it is the best of all vectors
+  // (every vector is a whole plan over all states, valid everywhere, so one
+  // found at one viewpoint may serve others). The blind vectors are listed
+  // for every part. Plain POMDP: one part, every vector in it.
   bool mixed_ = false;
-  double floor_ = 0.0;                          // min R / (1 − γ)
-  std::vector<std::vector<int>> group_states_;  // [g] → its states, ascending
-  std::vector<int> alpha_group_;                // [k] → its part, −1 = every part
+  std::vector<std::vector<int>> alpha_groups_;  // [k] → the parts it is listed for; empty = every part
   std::vector<std::vector<int>> group_alphas_;  // [g] → vectors evaluated at its beliefs, ascending
   int next_prune_size_ = kMinPruneSize;
   bool alpha_limit_reached_ = false;
@@ -495,22 +497,24 @@ Status Solver::InitUpperBound(PomdpSolution* out) {
   return Status::Ok();
 }
 
-double Solver::LowerValue(const SparseEntry* b, std::size_t n, int* argmax) {
-  if (!mixed_) {
-    const int K = num_alpha();
-    acc_.assign(K, 0.0);
-    double* acc = acc_.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      const double p = b[i].p;
-      const double* col = alpha_cols_[b[i].index].data();
-      for (int k = 0; k < K; ++k) acc[k] += p * col[k];
-    }
-    int best = 0;
-    for (int k = 1; k < K; ++k)
-      if (acc[k] > acc[best]) best = k;
-    *argmax = best;
-    return K > 0 ? acc[best] : -kInf;
+double Solver::LowerValueAll(const SparseEntry* b, std::size_t n, int* argmax) {
+  const int K = num_alpha();
+  acc_.assign(K, 0.0);
+  double* acc = acc_.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double p = b[i].p;
+    const double* col = alpha_cols_[b[i].index].data();
+    for (int k = 0; k < K; ++k) acc[k] += p * col[k];
   }
+  int best = 0;
+  for (int k = 1; k < K; ++k)
+    if (acc[k] > acc[best]) best = k;
+  *argmax = best;
+  return K > 0 ? acc[best] : -kInf;
+}
+
+double Solver::LowerValue(const SparseEntry* b, std::size_t n, int* argmax) {
+  if (!mixed_) return LowerValueAll(b, n, argmax);
   // One observed part (a belief never spans two): only its vectors.
   const std::vector<int>& ids = group_alphas_[n > 0 ? GroupOf(b[0].index) : 0];
   const std::size_t K = ids.size();
@@ -537,7 +541,7 @@ void Solver::AddAlpha(int action, const std::vector<double>& values, const Pomdp
   alpha_action_.push_back(action);
   alpha_witness_.push_back(witness != nullptr ? *witness : PomdpBelief{});
   alpha_successors_.push_back(std::move(successors));
-  alpha_group_.push_back(group);
+  alpha_groups_.push_back(group < 0 ? std::vector<int>{} : std::vector<int>{group});
   if (group < 0) {
     for (auto& ids : group_alphas_) ids.push_back(k);
   } else {
@@ -547,25 +551,19 @@ void Solver::AddAlpha(int action, const std::vector<double>& values, const Pomdp
 
 void Solver::InitGroups() {
   mixed_ = !model_.observed_part.empty();
-  double min_reward = kInf;
-  for (const auto& row : model_.reward)
-    for (double r : row) min_reward = std::min(min_reward, r);
-  floor_ = min_reward / (1.0 - gamma_);
   int groups = 1;
   if (mixed_)
     for (int g : model_.observed_part) groups = std::max(groups, g + 1);
-  group_states_.assign(groups, {});
-  for (int s = 0; s < S_; ++s) group_states_[GroupOf(s)].push_back(s);
   group_alphas_.assign(groups, {});
 }
 
 void Solver::RebuildGroupLists() {
   for (auto& ids : group_alphas_) ids.clear();
   for (int k = 0; k < num_alpha(); ++k) {
-    if (alpha_group_[k] < 0) {
+    if (alpha_groups_[k].empty()) {
       for (auto& ids : group_alphas_) ids.push_back(k);
     } else {
-      group_alphas_[alpha_group_[k]].push_back(k);
+      for (int g : alpha_groups_[k]) group_alphas_[g].push_back(k);
     }
   }
 }
@@ -576,7 +574,15 @@ void Solver::Prune() {
   std::unordered_multimap<std::uint64_t, int> seen;  // witness hash → alpha index, to skip repeats
   auto keep_best_at = [&](const PomdpBelief& b) {
     int k = 0;
-    LowerValue(b.entries.data(), b.entries.size(), &k);
+    if (!mixed_) {
+      LowerValue(b.entries.data(), b.entries.size(), &k);
+    } else {
+      // The best of all vectors here serves this part from now on.
+      LowerValueAll(b.entries.data(), b.entries.size(), &k);
+      std::vector<int>& groups = alpha_groups_[k];
+      const int g = GroupOf(b.entries.front().index);
+      if (!groups.empty() && std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
+    }
     keep[k] = 1;
   };
   for (const PomdpRoot& root : roots_) keep_best_at(root.belief);
@@ -620,7 +626,7 @@ void Solver::Prune() {
       alpha_action_[to] = alpha_action_[k];
       alpha_witness_[to] = std::move(alpha_witness_[k]);
       alpha_successors_[to] = std::move(alpha_successors_[k]);
-      alpha_group_[to] = alpha_group_[k];
+      alpha_groups_[to] = std::move(alpha_groups_[k]);
     }
     for (int& next : alpha_successors_[to]) next = new_index[next];
   }
@@ -629,7 +635,7 @@ void Solver::Prune() {
   alpha_action_.resize(kept);
   alpha_witness_.resize(kept);
   alpha_successors_.resize(kept);
-  alpha_group_.resize(kept);
+  alpha_groups_.resize(kept);
   RebuildGroupLists();
   next_prune_size_ = std::max(kMinPruneSize, 2 * kept);
 }
@@ -718,14 +724,13 @@ void Solver::BackupLower(const PomdpBelief& b, const Expansion& e) {
     LowerValue(e.entries.data() + br.begin, static_cast<std::size_t>(br.end - br.begin),
                &chosen_alpha_[br.observation]);
   }
-  // Mixed observability: only the witness's part (its states are all that
-  // beliefs of this part can weigh); floor_ elsewhere.
-  const int group = mixed_ ? GroupOf(b.entries.front().index) : -1;
-  std::vector<double> alpha(S_, floor_);
+  // Over every state (a whole plan, valid at every part), listed for the
+  // witness's part.
+  const int group = mixed_ ? GroupOf(b.entries.front().index) : 0;
+  std::vector<double> alpha(S_);
   std::vector<int> successors;
   bool uses_default = false;
-  const std::vector<int>& states = group_states_[std::max(group, 0)];
-  for (int s : states) {
+  for (int s = 0; s < S_; ++s) {
     double v = model_.reward[best_action][s];
     for (const Successor* it = SuccBegin(best_action, s); it != SuccEnd(best_action, s); ++it) {
       int k = chosen_alpha_[it->observation];
@@ -745,7 +750,7 @@ void Solver::BackupLower(const PomdpBelief& b, const Expansion& e) {
   if (uses_default) successors.push_back(default_alpha_);
   std::sort(successors.begin(), successors.end());
   successors.erase(std::unique(successors.begin(), successors.end()), successors.end());
-  AddAlpha(best_action, alpha, &b, std::move(successors), mixed_ ? group : 0);
+  AddAlpha(best_action, alpha, &b, std::move(successors), group);
 }
 
 int Solver::ArgmaxWithTies(const std::vector<double>& values) {

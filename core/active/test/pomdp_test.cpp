@@ -708,7 +708,7 @@ TEST(MixedObservability, BoundsBracketThePlainSolversOnTheActiveRecognitionShape
   ExpectMonotoneHistory(*b);
   std::printf("600 backups: plain [%.4f, %.4f] in %.2f s, mixed [%.4f, %.4f] in %.2f s\n", a->lower, a->upper,
               a->elapsed_s, b->lower, b->upper, b->elapsed_s);
-  // Its vectors stay lower bounds everywhere (floor outside their viewpoint).
+  // Every vector is a whole plan: finite at every state.
   for (const AlphaVector& alpha : b->policy.alpha_vectors)
     for (double v : alpha.values) EXPECT_TRUE(std::isfinite(v));
 }
