@@ -235,7 +235,7 @@ json RunPolicy(const ViewPolicy& policy, const ObservationModel& model, const st
 int main(int argc, char** argv) {
   std::string json_path, cache = "bench-cache";
   int per_hypothesis = 10, starts = 50;
-  std::int64_t pomdp_backups = 3 * kDefaultActiveSolveBackups;
+  std::int64_t pomdp_backups = 7000;  // about 60 s on the reference machine
   std::string pomdp_policy;
   bool plain_pomdp = false;
   std::uint64_t seed = 1;

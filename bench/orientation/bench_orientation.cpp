@@ -83,7 +83,7 @@ RgbImage HeatMap(const std::vector<Trial>& trials, int n_yaw, int n_roll, double
 int main(int argc, char** argv) {
   std::string json_path, png_path, cache = "bench-cache";
   double step_deg = 7.5;
-  std::int64_t pomdp_backups = 3 * kDefaultActiveSolveBackups;
+  std::int64_t pomdp_backups = 7000;  // about 60 s on the reference machine
   std::uint64_t seed = 1;
   const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   ObservationModelOptions obs = bench::DissertationObservationModel();

@@ -72,7 +72,7 @@ struct ActivePomdpPolicy {
 
 // The solver's budget in backups by default: about 20 s on one core of the
 // 2-core reference machine for the Table 5.1 model (docs/BENCHMARKS.md).
-inline constexpr std::int64_t kDefaultActiveSolveBackups = 12000;
+inline constexpr std::int64_t kDefaultActiveSolveBackups = 4000;
 
 // Everything that decides a non-myopic policy besides the observation model,
 // from a server's flags (or a bench's) to the solver in one piece; a policy
