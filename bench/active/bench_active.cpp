@@ -15,7 +15,7 @@
 //
 // Options: --json FILE, --db-cache DIR, --obs-samples N (20 in the
 // dissertation), --obs-views N (128), --scenes-per-hypothesis N, --starts N,
-// --pomdp-seconds S, --seed S, --trace (print
+// --pomdp-backups N, --pomdp-policy FILE, --plain-pomdp, --seed S, --trace (print
 // the first episode of every scene).
 #include <CLI/CLI.hpp>
 #include <algorithm>

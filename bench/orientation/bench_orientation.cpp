@@ -13,7 +13,7 @@
 // (--png FILE) of the error over (yaw, roll).
 //
 // Options: --json FILE, --png FILE, --db-cache DIR, --obs-samples N,
-//          --obs-views N, --step-deg D, --pomdp-seconds S, --seed S.
+//          --obs-views N, --step-deg D, --pomdp-backups N, --seed S.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>

@@ -11,7 +11,7 @@
 //
 // Flags: --db-cache DIR, --obs-samples N (the cached observation model's,
 // default 20), --obs-views N, --sessions N, --views N, --policy P,
-// --pomdp-seconds S, --store-dir DIR, --seed S, --json FILE.
+// --pomdp-backups N, --store-dir DIR, --seed S, --json FILE.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
