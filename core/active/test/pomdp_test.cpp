@@ -571,14 +571,20 @@ TEST(PomdpSolver, AllowedMaskIsRespected) {
   EXPECT_TRUE(std::isnan(sol->policy.Value(PomdpBelief::PointMass(-1))));
 }
 
-TEST(PomdpSolver, ActiveRecognitionSizedModelKeepsValidBounds) {
-  const PomdpModel m = ActiveRecognitionLikeModel(11);
+// Uniform beliefs at viewpoints 0, 10 and 20 of the 42 × 7 model.
+std::vector<PomdpRoot> ThreeViewRoots() {
   std::vector<PomdpRoot> roots;
   for (int v : {0, 10, 20}) {
     PomdpBelief b;
     for (int h = 0; h < 7; ++h) b.entries.push_back({v * 7 + h, 1.0 / 7});
     roots.push_back({b, 1.0});
   }
+  return roots;
+}
+
+TEST(PomdpSolver, ActiveRecognitionSizedModelKeepsValidBounds) {
+  const PomdpModel m = ActiveRecognitionLikeModel(11);
+  const std::vector<PomdpRoot> roots = ThreeViewRoots();
   PomdpSolverOptions options;
   options.max_backups = 1000;
   auto sol = SolvePomdp(m, roots, options);
@@ -690,12 +696,7 @@ TEST(MixedObservability, BoundsBracketThePlainSolversOnTheActiveRecognitionShape
   const PomdpModel plain = ActiveRecognitionLikeModel(11);
   const PomdpModel mixed = WithObservedViewpoint(plain, 7);
   ASSERT_TRUE(mixed.Validate().ok()) << mixed.Validate().ToString();
-  std::vector<PomdpRoot> roots;
-  for (int v : {0, 10, 20}) {
-    PomdpBelief b;
-    for (int h = 0; h < 7; ++h) b.entries.push_back({v * 7 + h, 1.0 / 7});
-    roots.push_back({b, 1.0});
-  }
+  const std::vector<PomdpRoot> roots = ThreeViewRoots();
   PomdpSolverOptions options;
   options.max_backups = 600;
   auto a = SolvePomdp(plain, roots, options);
@@ -729,16 +730,6 @@ TEST(MixedObservability, ModelsAndRootsThatBreakItAreRejected) {
 }
 
 // Budgets, caps and bounds.
-
-std::vector<PomdpRoot> ThreeViewRoots() {
-  std::vector<PomdpRoot> roots;
-  for (int v : {0, 10, 20}) {
-    PomdpBelief b;
-    for (int h = 0; h < 7; ++h) b.entries.push_back({v * 7 + h, 1.0 / 7});
-    roots.push_back({b, 1.0});
-  }
-  return roots;
-}
 
 TEST(PomdpSolver, TheSameBudgetGivesTheSamePolicyBytesOnABusyMachine) {
   const PomdpModel m = ActiveRecognitionLikeModel(11);
