@@ -158,6 +158,10 @@ int Run(const Flags& flags) {
   so.policies.cache_dir = flags.cache_dir;
   so.policies.solve_max_seconds = flags.pomdp_max_seconds;
   so.policies.solve_max_memory_bytes = MegabytesToBytes(flags.pomdp_max_memory_mb);
+  if (!flags.policy_dir.empty() && !std::filesystem::is_directory(flags.policy_dir)) {
+    spdlog::error("--policy-dir '{}' is not a directory", flags.policy_dir);
+    return 2;
+  }
   so.policies.policy_dir = flags.policy_dir;
   so.policies.max_policy_files = flags.policy_cache_max_files;
   so.policies.max_policy_bytes = MegabytesToBytes(flags.policy_cache_max_mb);
