@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <vector>
 
-
 #include "core/common/fnv1a.h"
 
 namespace vantage::server {
