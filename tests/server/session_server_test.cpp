@@ -807,6 +807,7 @@ TEST_F(SessionServers, ACorruptStoreFileIsReportedByNameAndNewSessionsAreServed)
 // each changing call with the next version. Replaying the accepted changing
 // calls in version order on a fresh session gives the same belief.
 TEST_F(SessionServers, EightClientsOnOneSessionAreSerialisedAndReplayExactly) {
+  ASSERT_TRUE(client_->WaitForServing(seconds(300)).ok()) << session_->log();
   std::vector<v1::ObserveRequest> views;
   for (int i = 0; i < 4; ++i)
     views.push_back(Observation("", CameraLookingAt(Vec3(0, 0, 0.1), 0.9, kPi + 0.4 + 0.5 * i, 0.7), 700 + i));
@@ -876,20 +877,36 @@ TEST_F(SessionServers, EightClientsOnOneSessionAreSerialisedAndReplayExactly) {
   std::printf("8 clients, 20 s: %zu changing calls accepted (%d Observe), %d reads, final version %llu\n",
               calls.size(), observes, reads.load(), static_cast<unsigned long long>(calls.back().version));
   ASSERT_GT(observes, 10);
+  // Replayed one version at a time. Within a version the NextBestView calls
+  // are compared as a set: one of them may have changed the session (an
+  // EXPLORE step) and the others not, and the order in which their answers
+  // reached this test says nothing about the order the server served them.
   const std::string replay = NewSession(v1::VIEW_POLICY_GREEDY_MI);
-  for (const Call& call : calls) {
-    if (call.view >= 0) {
-      v1::ObserveRequest r = views[call.view];
+  for (std::size_t i = 0; i < calls.size();) {
+    std::size_t j = i;
+    while (j < calls.size() && calls[j].version == calls[i].version) ++j;
+    std::vector<std::string> expected, got;
+    for (std::size_t k = i; k < j; ++k) {
+      if (calls[k].view < 0) {
+        expected.push_back(calls[k].answer);
+        continue;
+      }
+      v1::ObserveRequest r = views[calls[k].view];
       r.set_session_id(replay);
       v1::ObserveResponse res;
       ASSERT_TRUE(client_->Observe(r, &res, seconds(60)).ok());
-      EXPECT_EQ(res.session_version(), call.version);
-    } else {
+      EXPECT_EQ(res.session_version(), calls[k].version);
+    }
+    for (std::size_t n = 0; n < expected.size(); ++n) {
       v1::NextBestViewResponse res;
       ASSERT_TRUE(client_->NextBestView(replay, &res, seconds(10)).ok());
       res.clear_total_ms();
-      EXPECT_EQ(res.SerializeAsString(), call.answer) << "version " << call.version;
+      got.push_back(res.SerializeAsString());
     }
+    std::sort(expected.begin(), expected.end());
+    std::sort(got.begin(), got.end());
+    EXPECT_EQ(got, expected) << "version " << calls[i].version;
+    i = j;
   }
   v1::GetBeliefResponse a = Belief(id), b = Belief(replay);
   EXPECT_EQ(a.session_version(), b.session_version());
