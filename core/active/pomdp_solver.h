@@ -52,6 +52,19 @@
 // loses — on a 295-state test model the greedy policy fell from −1.40 to
 // −2.03 against a bound of −1.66.
 //
+// Mixed observability (PomdpModel::observed_part; Ong, Png, Hsu & Lee 2010):
+// a belief lies in one observed part and is evaluated only against the
+// vectors listed for that part (plus the blind vectors, listed for all). A
+// backed-up vector is still a whole plan over all states; it is listed for its
+// witness's part, and every prune lists the best of all vectors at each
+// witness for that witness's part, so plans found in one part serve others.
+// The upper bound needs no change: a sawtooth point only informs beliefs whose
+// support contains its own, i.e. beliefs of its part.
+//
+// Budgets: max_backups decides the result (checked between trials, so the
+// same inputs give the same policy bytes on any machine); the wall-time cap,
+// the memory bound and the stop check of PomdpSolveLimits only cut it short.
+//
 // Cost: all dot products run over a belief's nonzeros; for each (a, s) the
 // reachable (s', z, T·O) triples are precomputed, sorted by (z, s'); alpha
 // vectors are stored state-major so max_k α_k·b is |supp b| vector sweeps.
